@@ -1,0 +1,133 @@
+"""Benchmarks of the target detection (issue 3): speed of Algorithms 1-2 and of the LiDAR ray
+casting, and the detection quality over seeded random scenes, with and without the k-of-n
+confirmation. The scene generators and the scoring live here so that the tests, the
+benchmarks and the CLI measure the same thing.
+
+Sonar scene ("a shallow lake", paper Section 4.3): bottom 3-5 m deep with a slope up to 5 %,
+lake-mud backscatter mu_b uniform in [-36, -30] dB, the AUV at 1.5 m depth moving straight
+ahead at 0-0.3 m/s, one moored buoy 2.5-8.5 m away at a bearing within +-40 deg of the bow
+(inside the 90 deg sector), Micron at the paper's settings (10 m, 90 deg, 1.8 deg). Each
+scene runs ``n_sweeps`` sector passes; each pass is one Algorithm 2 scan. A buoy counts as
+detected in a sweep when a reported target lies within ``match_m`` (1 m) of it; every other
+reported target is a false target. With confirmation, the first k-1 sweeps of a scene cannot
+confirm anything and are not scored (the latency is the price of the confirmation).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import benchmark, median_time_us
+
+MATCH_M = 1.0
+
+
+# ----------------------------------------------------------------------------------- scenes
+def random_sonar_scene(rng: np.random.Generator):
+    """A random shallow-lake scene: (world, buoy, pose_at(t), sonar params)."""
+    from ..sensors.sonar import MicronParams
+    from ..sensors.world import Buoy, World
+
+    yaw = rng.uniform(-math.pi, math.pi)
+    speed = rng.uniform(0.0, 0.3)
+    rng_b = rng.uniform(2.5, 8.5)
+    brg = math.radians(rng.uniform(-40, 40))
+    bn, be = rng_b * math.cos(yaw + brg), rng_b * math.sin(yaw + brg)
+    buoy = Buoy(bn, be, float_radius_m=rng.uniform(0.1, 0.2), draft_m=rng.uniform(0.2, 0.4))
+    world = World(depth_m=rng.uniform(3.0, 5.0), slope_north=rng.uniform(-0.05, 0.05),
+                  slope_east=rng.uniform(-0.05, 0.05), bottom_db=rng.uniform(-36, -30), solids=(buoy,))
+    c, s = math.cos(yaw), math.sin(yaw)
+
+    def pose_at(t: float) -> tuple[float, float, float, float]:
+        return (speed * t * c, speed * t * s, 1.5, yaw)
+
+    return world, buoy, pose_at, MicronParams.paper()
+
+
+@dataclass
+class Quality:
+    sweeps: int
+    detected: int
+    errors: list
+    false_targets: int
+
+    @property
+    def detect_rate_pct(self) -> float:
+        return 100.0 * self.detected / max(self.sweeps, 1)
+
+    @property
+    def median_error_m(self) -> float:
+        return float(np.median(self.errors)) if self.errors else math.nan
+
+    @property
+    def false_per_sweep(self) -> float:
+        return self.false_targets / max(self.sweeps, 1)
+
+    def as_dict(self) -> dict:
+        return {"sweeps": self.sweeps, "detect_rate_pct": self.detect_rate_pct,
+                "median_error_m": self.median_error_m, "false_targets_per_sweep": self.false_per_sweep}
+
+
+def _score(targets, truth_ne, q: Quality) -> None:
+    q.sweeps += 1
+    d = [math.hypot(t.north - truth_ne[0], t.east - truth_ne[1]) for t in targets]
+    hit = [x for x in d if x <= MATCH_M]
+    if hit:
+        q.detected += 1
+        q.errors.append(min(hit))
+    q.false_targets += sum(x > MATCH_M for x in d) + max(len(hit) - 1, 0)
+
+
+def evaluate_sonar(n_scenes: int = 200, seed: int = 0, n_sweeps: int = 3, cfg=None) -> tuple[Quality, Quality]:
+    """Detection quality over random scenes: (without confirmation, with confirmation)."""
+    from ..perception.config import DetectionConfig
+    from ..perception.sonar import SonarDetector
+    from ..sensors.sonar import MicronSonar, run_sonar
+
+    cfg = cfg or DetectionConfig()
+    paper = DetectionConfig.paper()
+    rng = np.random.default_rng(seed)
+    raw_q, conf_q = Quality(0, 0, [], 0), Quality(0, 0, [], 0)
+    for _ in range(n_scenes):
+        world, buoy, pose_at, params = random_sonar_scene(rng)
+        sonar = MicronSonar(params)
+        mount = dict(mount_xy_frd=params.mount_xyz_frd[:2], mount_yaw=params.mount_yaw)
+        det = SonarDetector(cfg.with_(confirm=True), **mount)
+        det0 = SonarDetector(paper, **mount)
+        n_pings = len(params.bearings) + (n_sweeps - 1) * (len(params.bearings) - 1)  # passes share the edge beam
+        pings = run_sonar(sonar, world, pose_at, (n_pings - 0.5) * params.ping_period_s, rng)
+        for d, q, skip in ((det0, raw_q, 0), (det, conf_q, cfg.confirm_k - 1)):
+            sweeps = [sw for sw in (d.add(b, p) for b, p in pings) if sw is not None]
+            sweeps.append(d.flush())
+            for sw in sweeps[skip:]:
+                _score(sw.targets, buoy.centre_ne, q)
+    return raw_q, conf_q
+
+
+# ----------------------------------------------------------------------------------- benchmarks
+def _synthetic_sweep(rng: np.random.Generator, n_beams: int = 50, n_bins: int = 1333):
+    r = (np.arange(n_bins) + 0.5) * 10.0 / n_bins
+    inten = rng.integers(0, 60, (n_beams, n_bins), dtype=np.uint8)
+    inten[:, :150] = 200  # ringing inside the blanking
+    inten[20:24, 700:710] = 180  # a target at ~5.3 m
+    inten[35, 1100] = 120
+    bearings = np.radians(-45 + 1.8 * np.arange(n_beams))
+    return r, inten, bearings
+
+
+@benchmark("sonar_sweep_detect_us", "us", 500, "lower")
+def bench_sonar_sweep(quick: bool) -> float:
+    """Algorithms 1+2 on one 50-beam x 1333-bin sweep (uint8), one pose."""
+    from ..perception.detection import localize_targets, sonar_points_flu, sweep_peaks
+
+    r, inten, bearings = _synthetic_sweep(np.random.default_rng(0))
+    pose = np.array([10.0, 5.0, 0.3])
+
+    def run():
+        peaks = sweep_peaks(r, inten, 1.5, 80)
+        return localize_targets(sonar_points_flu(bearings, peaks), pose, 1.0)
+
+    return median_time_us(run, 20 if quick else 300, 3 if quick else 7)

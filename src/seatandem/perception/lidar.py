@@ -1,0 +1,218 @@
+"""LiDAR target detection and the obstacle list for the USV (paper Section 3.1, Fig 8).
+
+The MRS1000 gives four layers (one `messages.LidarScan` telegram each) with up to three echoes
+per beam. Per telegram we pick one echo per beam (``lidar_echo``: the last echo sees through
+rain and fog, which give near first echoes), gate range and RSSI, turn (range, azimuth,
+elevation) into 3-D points in the sensor frame FLU and drop z (Section 3.1: "translating the
+received data to 2D by avoiding the z-axis"). The layers' 2-D points, each in scan order and
+separated by NaN rows, go through Algorithm 2 (`localize_targets`), so the origins of one object
+seen by several layers merge.
+
+Beyond the paper: groups split where consecutive points jump more than
+``lidar_split_distance_m`` and need ``lidar_min_points`` points (isolated rain/fog echoes in
+empty beams do not make targets), and `lidar_obstacles` returns a `messages.ObstacleList`
+with axis-aligned NED extents for the obstacle avoidance.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import InputError
+from ..messages import LidarScan, Obstacle, ObstacleList, Target
+from .config import DetectionConfig
+from .confirmation import TargetConfirmer
+from .detection import _merge_labels, group_points, localize_targets
+from .sonar import pose_tuple
+
+__all__ = ["check_scan", "select_echo", "scan_points_3d", "lidar_points_2d", "stack_layers",
+           "lidar_targets", "lidar_obstacles", "LidarDetector", "LidarFrame"]
+
+
+def check_scan(scan: LidarScan) -> tuple[NDArray, NDArray]:
+    """Validated (ranges (e, n), rssi (e, n)) of a telegram; `InputError` if malformed."""
+    try:
+        r = np.asarray(scan.ranges_m, dtype=float)
+        q = np.asarray(scan.rssi, dtype=float)
+        el, a0, da = float(scan.elevation), float(scan.angle_min), float(scan.angle_increment)
+    except (TypeError, ValueError, AttributeError) as exc:
+        raise InputError(f"lidar scan: malformed telegram ({exc})") from None
+    if r.ndim == 1:
+        r = r[None, :]
+    if q.ndim == 1:
+        q = q[None, :]
+    if r.ndim != 2 or r.shape[1] == 0:
+        raise InputError(f"lidar scan: ranges must be (echoes, points) with points > 0, got {r.shape}")
+    if q.shape != r.shape:
+        raise InputError(f"lidar scan: rssi shape {q.shape} differs from ranges shape {r.shape}")
+    if np.isinf(r).any() or (r[np.isfinite(r)] < 0).any():
+        raise InputError("lidar scan: ranges must be >= 0 or NaN (no echo)")
+    if not all(math.isfinite(v) for v in (el, a0, da)):
+        raise InputError("lidar scan: elevation and angles must be finite")
+    return r, q
+
+
+def select_echo(ranges: NDArray, rssi: NDArray, which: str = "last") -> tuple[NDArray, NDArray]:
+    """One echo per beam: the first (nearest) or the last (farthest) non-NaN echo; (n,), (n,)."""
+    valid = ~np.isnan(ranges)
+    if which == "first":
+        k = np.argmax(valid, axis=0)
+    elif which == "last":
+        k = ranges.shape[0] - 1 - np.argmax(valid[::-1], axis=0)
+    else:
+        raise InputError(f"echo must be 'first' or 'last', got {which!r}")
+    r = np.take_along_axis(ranges, k[None, :], 0)[0]
+    q = np.take_along_axis(rssi, k[None, :], 0)[0]
+    return r, q
+
+
+def _gated_range(scan: LidarScan, cfg: DetectionConfig) -> NDArray:
+    r, q = check_scan(scan)
+    rr, qq = select_echo(r, q, cfg.lidar_echo)
+    bad = ~((rr >= cfg.lidar_min_range_m) & (rr <= cfg.lidar_max_range_m) & (qq >= cfg.lidar_rssi_min))
+    return np.where(bad, np.nan, rr)
+
+
+def scan_points_3d(scan: LidarScan, cfg: DetectionConfig | None = None) -> NDArray[np.float64]:
+    """(n, 3) points in the sensor frame FLU (x fwd, y left, z up) [m], NaN rows without echo."""
+    cfg = cfg or DetectionConfig()
+    rr = _gated_range(scan, cfg)
+    az = scan.angle_min + scan.angle_increment * np.arange(rr.size)
+    ce, se = math.cos(scan.elevation), math.sin(scan.elevation)
+    return np.stack([rr * ce * np.cos(az), rr * ce * np.sin(az), rr * se], -1)
+
+
+def lidar_points_2d(scan: LidarScan, cfg: DetectionConfig | None = None) -> NDArray[np.float64]:
+    """Section 3.1: the 3-D points with z dropped, (n, 2) FLU (x fwd, y left), in scan order."""
+    return scan_points_3d(scan, cfg)[:, :2]
+
+
+def stack_layers(scans: list[LidarScan], poses: list, cfg: DetectionConfig) -> tuple[NDArray, NDArray]:
+    """All telegrams' 2-D points in one array, layers separated by NaN rows, and per-point poses."""
+    sep = np.full((cfg.gap_tolerance + 1, 2), np.nan)
+    pts, ps = [], []
+    for s, p in zip(scans, poses):
+        xy = lidar_points_2d(s, cfg)
+        pts += [xy, sep]
+        ps.append(np.broadcast_to(np.asarray(pose_tuple(p)), (xy.shape[0] + sep.shape[0], 3)))
+    if not pts:
+        return np.zeros((0, 2)), np.zeros((0, 3))
+    return np.concatenate(pts), np.concatenate(ps)
+
+
+def lidar_targets(scans: list[LidarScan], poses: list, cfg: DetectionConfig | None = None,
+                  stamp: float | None = None) -> list[Target]:
+    """Algorithm 2 on one LiDAR frame (one or more telegrams, each with the pose at its time)."""
+    cfg = cfg or DetectionConfig()
+    pts, ps = stack_layers(scans, poses, cfg)
+    if pts.shape[0] == 0:
+        return []
+    st = float(stamp if stamp is not None else max(s.stamp for s in scans))
+    return localize_targets(pts, ps, cfg.merge_distance_m, gap_tolerance=cfg.gap_tolerance,
+                            split_distance_m=cfg.lidar_split_distance_m, min_points=cfg.lidar_min_points,
+                            stamp=st)
+
+
+def lidar_obstacles(scans: list[LidarScan], poses: list, cfg: DetectionConfig | None = None,
+                    stamp: float | None = None) -> ObstacleList:
+    """The obstacle list for the avoidance: one axis-aligned NED box per merged group of points.
+
+    Groups as in `lidar_targets`; groups whose Eq 17 origins are closer than the merge distance
+    or whose boxes overlap are one obstacle; the box is the union of the groups' point boxes,
+    grown by ``lidar_obstacle_margin_m``.
+    """
+    cfg = cfg or DetectionConfig()
+    st = float(stamp if stamp is not None else (max(s.stamp for s in scans) if scans else 0.0))
+    pts, ps = stack_layers(scans, poses, cfg)
+    if pts.shape[0] == 0:
+        return ObstacleList(st, "ned", [])
+    grp = group_points(pts, ps, cfg.gap_tolerance, cfg.lidar_split_distance_m)
+    if len(grp) == 0:
+        return ObstacleList(st, "ned", [])
+    keep = grp.counts >= cfg.lidar_min_points
+    lo, hi = grp.bbox()
+    lo, hi, org = lo[keep], hi[keep], grp.origins[keep]
+    if lo.shape[0] == 0:
+        return ObstacleList(st, "ned", [])
+    labels = _merge_labels(org, cfg.merge_distance_m)
+    # also join overlapping boxes (a long pier seen in pieces)
+    for _ in range(3):
+        n_l = int(labels.max()) + 1
+        blo = np.full((n_l, 2), np.inf)
+        bhi = np.full((n_l, 2), -np.inf)
+        np.minimum.at(blo, labels, lo)
+        np.maximum.at(bhi, labels, hi)
+        ov = (blo[:, None, 0] <= bhi[None, :, 0]) & (bhi[:, None, 0] >= blo[None, :, 0]) & \
+             (blo[:, None, 1] <= bhi[None, :, 1]) & (bhi[:, None, 1] >= blo[None, :, 1])
+        new = np.argmax(ov, axis=1)  # smallest overlapping label (itself at least)
+        if np.array_equal(new, np.arange(n_l)):
+            break
+        _, labels = np.unique(new[labels], return_inverse=True)
+    n_l = int(labels.max()) + 1
+    blo = np.full((n_l, 2), np.inf)
+    bhi = np.full((n_l, 2), -np.inf)
+    np.minimum.at(blo, labels, lo)
+    np.maximum.at(bhi, labels, hi)
+    m = cfg.lidar_obstacle_margin_m
+    obs = [Obstacle(st, "ned", float((blo[k, 0] + bhi[k, 0]) / 2), float((blo[k, 1] + bhi[k, 1]) / 2),
+                    float((bhi[k, 0] - blo[k, 0]) / 2 + m), float((bhi[k, 1] - blo[k, 1]) / 2 + m), obstacle_id=k + 1)
+           for k in range(n_l)]
+    return ObstacleList(st, "ned", obs)
+
+
+@dataclass
+class LidarFrame:
+    scans: list
+    poses: list
+    targets: list[Target]
+    raw: list[Target]
+    obstacles: ObstacleList
+
+    @property
+    def stamp(self) -> float:
+        return self.obstacles.stamp
+
+
+@dataclass
+class LidarDetector:
+    """Stream use: telegrams in; when all layers of a frame are in (a layer repeats), the frame's
+    targets (confirmed over frames when enabled) and obstacle list. Bad telegrams are skipped and
+    counted in ``skipped``."""
+
+    cfg: DetectionConfig = field(default_factory=DetectionConfig)
+    skipped: int = 0
+    last_error: str = ""
+
+    def __post_init__(self) -> None:
+        self.confirmer = TargetConfirmer.from_config(self.cfg)
+        self._scans: list = []
+        self._poses: list = []
+
+    def add(self, scan: LidarScan, pose) -> LidarFrame | None:
+        try:
+            check_scan(scan)
+            p = pose_tuple(pose)
+        except (InputError, AttributeError) as exc:
+            self.skipped += 1
+            self.last_error = str(exc)
+            return None
+        done = None
+        if any(s.layer == scan.layer for s in self._scans):
+            done = self.flush()
+        self._scans.append(scan)
+        self._poses.append(p)
+        return done
+
+    def flush(self) -> LidarFrame | None:
+        if not self._scans:
+            return None
+        scans, poses = self._scans, self._poses
+        self._scans, self._poses = [], []
+        raw = lidar_targets(scans, poses, self.cfg)
+        st = max(s.stamp for s in scans)
+        tg = self.confirmer.update(raw, st) if self.cfg.confirm else raw
+        return LidarFrame(scans, poses, tg, raw, lidar_obstacles(scans, poses, self.cfg))

@@ -49,14 +49,18 @@ def random_sonar_scene(rng: np.random.Generator):
 
 @dataclass
 class Quality:
-    sweeps: int
-    detected: int
-    errors: list
-    false_targets: int
+    sweeps: int = 0  # scored sweeps (false targets are counted in all of them)
+    detected: int = 0
+    errors: list = None
+    false_targets: int = 0
+    eligible: int = 0  # sweeps where the target was inside the stated envelope
+
+    def __post_init__(self) -> None:
+        self.errors = [] if self.errors is None else self.errors
 
     @property
     def detect_rate_pct(self) -> float:
-        return 100.0 * self.detected / max(self.sweeps, 1)
+        return 100.0 * self.detected / max(self.eligible, 1)
 
     @property
     def median_error_m(self) -> float:
@@ -67,18 +71,28 @@ class Quality:
         return self.false_targets / max(self.sweeps, 1)
 
     def as_dict(self) -> dict:
-        return {"sweeps": self.sweeps, "detect_rate_pct": self.detect_rate_pct,
+        return {"sweeps": self.sweeps, "eligible_sweeps": self.eligible, "detect_rate_pct": self.detect_rate_pct,
                 "median_error_m": self.median_error_m, "false_targets_per_sweep": self.false_per_sweep}
 
 
-def _score(targets, truth_ne, q: Quality) -> None:
+def _score(targets, truth_ne, q: Quality, eligible: bool = True) -> None:
+    """Score one sweep: detection (if the target is inside the envelope) and false targets."""
     q.sweeps += 1
     d = [math.hypot(t.north - truth_ne[0], t.east - truth_ne[1]) for t in targets]
     hit = [x for x in d if x <= MATCH_M]
-    if hit:
-        q.detected += 1
-        q.errors.append(min(hit))
+    if eligible:
+        q.eligible += 1
+        if hit:
+            q.detected += 1
+            q.errors.append(min(hit))
     q.false_targets += sum(x > MATCH_M for x in d) + max(len(hit) - 1, 0)
+
+
+def sonar_envelope(pose, buoy_ne, half_sector: float = math.radians(45 - 1.5)) -> bool:
+    """The Must-show envelope: buoy 2-9 m from the vehicle and inside the sector (less half a beam)."""
+    dn, de = buoy_ne[0] - pose[0], buoy_ne[1] - pose[1]
+    rel = (math.atan2(de, dn) - pose[3] + math.pi) % (2 * math.pi) - math.pi
+    return 2.0 <= math.hypot(dn, de) <= 9.0 and abs(rel) <= half_sector
 
 
 def evaluate_sonar(n_scenes: int = 200, seed: int = 0, n_sweeps: int = 3, cfg=None) -> tuple[Quality, Quality]:
@@ -90,7 +104,7 @@ def evaluate_sonar(n_scenes: int = 200, seed: int = 0, n_sweeps: int = 3, cfg=No
     cfg = cfg or DetectionConfig()
     paper = DetectionConfig.paper()
     rng = np.random.default_rng(seed)
-    raw_q, conf_q = Quality(0, 0, [], 0), Quality(0, 0, [], 0)
+    raw_q, conf_q = Quality(), Quality()
     for _ in range(n_scenes):
         world, buoy, pose_at, params = random_sonar_scene(rng)
         sonar = MicronSonar(params)
@@ -103,7 +117,8 @@ def evaluate_sonar(n_scenes: int = 200, seed: int = 0, n_sweeps: int = 3, cfg=No
             sweeps = [sw for sw in (d.add(b, p) for b, p in pings) if sw is not None]
             sweeps.append(d.flush())
             for sw in sweeps[skip:]:
-                _score(sw.targets, buoy.centre_ne, q)
+                tm = 0.5 * (sw.stamps[0] + sw.stamps[-1])
+                _score(sw.targets, buoy.centre_ne, q, sonar_envelope(pose_at(tm), buoy.centre_ne))
     return raw_q, conf_q
 
 

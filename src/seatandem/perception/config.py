@@ -31,13 +31,13 @@ class DetectionConfig:
     gap_tolerance: int = 0
     merge_distance_m: float = 1.0  # paper: "closely spaced", value not given
     # --- beyond the paper: grouping
-    split_distance_m: float = math.inf
+    split_distance_m: float = 1.0
     min_points: int = 1
     # --- beyond the paper: k-of-n confirmation inside a gate (both sensors)
     confirm: bool = True
     confirm_k: int = 2
     confirm_n: int = 3
-    confirm_gate_m: float = 0.75
+    confirm_gate_m: float = 0.5
     # --- LiDAR (Section 3.1: 3-D points to 2-D by dropping z, then Algorithm 2)
     lidar_echo: str = "last"  # "first" | "last"
     lidar_max_range_m: float = 64.0

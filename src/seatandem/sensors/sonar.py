@@ -78,7 +78,7 @@ class MicronParams:
     tilt_deg: float = 0.0  # head tilt, positive down
     sound_speed_mps: float = 1500.0
     processing_time_s: float = 0.025
-    gain_db: float = 100.0
+    gain_db: float = 102.0
     noise_floor_db: float = 25.0
     ad_low_db: float = 35.5
     ad_span_db: float = 40.0

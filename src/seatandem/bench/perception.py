@@ -146,3 +146,76 @@ def bench_sonar_sweep(quick: bool) -> float:
         return localize_targets(sonar_points_flu(bearings, peaks), pose, 1.0)
 
     return median_time_us(run, 20 if quick else 300, 3 if quick else 7)
+
+
+# ----------------------------------------------------------------------------------- LiDAR quality
+def random_lidar_scene(rng: np.random.Generator, rain_prob: float = 0.0):
+    """A boat-sized box 5-50 m from a static USV, within +-120 deg of the bow: (world, box, pose, params).
+
+    Boat: length 4-8 m, beam 1.8-2.8 m, 1.5-2.5 m above the water (cabin), draft 0.5 m, white
+    hull (remission 0.7-0.9), any heading. LiDAR 1.2 m above the waterline.
+    """
+    from ..sensors.lidar import Mrs1000Params
+    from ..sensors.world import Box, World
+
+    yaw = rng.uniform(-math.pi, math.pi)
+    dist = rng.uniform(5.0, 50.0)
+    brg = math.radians(rng.uniform(-120, 120))
+    free, draft = rng.uniform(1.5, 2.5), 0.5
+    box = Box(north=dist * math.cos(yaw + brg), east=dist * math.sin(yaw + brg), down=(draft - free) / 2,
+              half_length_m=rng.uniform(2.0, 4.0), half_width_m=rng.uniform(0.9, 1.4),
+              half_height_m=(free + draft) / 2, yaw=rng.uniform(-math.pi, math.pi), optical=rng.uniform(0.7, 0.9))
+    world = World(depth_m=5.0, solids=(box,))
+    return world, box, (0.0, 0.0, 0.0, yaw), Mrs1000Params(rain_prob=rain_prob)
+
+
+def box_distance(box, ne) -> float:
+    """Distance [m] of a point (north, east) from a box's footprint (0 inside)."""
+    dn, de = ne[0] - box.north, ne[1] - box.east
+    c, s = math.cos(box.yaw), math.sin(box.yaw)
+    lx, ly = c * dn + s * de, -s * dn + c * de
+    return math.hypot(max(abs(lx) - box.half_length_m, 0.0), max(abs(ly) - box.half_width_m, 0.0))
+
+
+def evaluate_lidar(n_scenes: int = 100, seed: int = 0, n_frames: int = 5, rain_prob: float = 0.0,
+                   cfg=None) -> tuple[Quality, Quality]:
+    """LiDAR localization quality, (paper's algorithm, our pipeline ``cfg``).
+
+    A frame (the 4 layers) counts as localized when a reported target lies within 0.5 m of the
+    boat's footprint (the Eq 17 origin is the midpoint of the visible outline, so it lies on the
+    hull, not at its centre); targets farther than that are false. ``errors`` holds each
+    localized frame's distance from that target to the box centre (informational). With
+    confirmation the first k-1 frames of a scene are not scored.
+    """
+    from ..perception.config import DetectionConfig
+    from ..perception.lidar import LidarDetector
+    from ..sensors.lidar import Mrs1000
+
+    cfg = cfg or DetectionConfig()
+    rng = np.random.default_rng(seed)
+    qs = (Quality(), Quality())
+    for _ in range(n_scenes):
+        world, box, pose, params = random_lidar_scene(rng, rain_prob)
+        lidar = Mrs1000(params)
+        mount = (params.mount_xyz_frd[0], params.mount_xyz_frd[1], params.mount_yaw)
+        dets = (LidarDetector(DetectionConfig.paper().with_(lidar_echo=cfg.lidar_echo), mount=mount),
+                LidarDetector(cfg, mount=mount))
+        frames_ = [lidar.frame(pose, world, rng, stamp=0.08 * f) for f in range(n_frames)]
+        for det, q in zip(dets, qs):
+            skip = det.cfg.confirm_k - 1 if det.cfg.confirm else 0
+            for f, scans in enumerate(frames_):
+                for sc in scans:
+                    det.add(sc, pose)
+                fr = det.flush()
+                if f < skip:
+                    continue
+                d = [box_distance(box, (t.north, t.east)) for t in fr.targets]
+                q.sweeps += 1
+                q.eligible += 1
+                ok = [i for i, x in enumerate(d) if x <= 0.5]
+                if ok:
+                    q.detected += 1
+                    best = min(ok, key=lambda i: d[i])
+                    q.errors.append(math.hypot(fr.targets[best].north - box.north, fr.targets[best].east - box.east))
+                q.false_targets += len(d) - len(ok)
+    return qs

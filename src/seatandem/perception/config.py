@@ -35,8 +35,8 @@ class DetectionConfig:
     min_points: int = 1
     # --- beyond the paper: k-of-n confirmation inside a gate (both sensors)
     confirm: bool = True
-    confirm_k: int = 2
-    confirm_n: int = 3
+    confirm_k: int = 3
+    confirm_n: int = 4
     confirm_gate_m: float = 0.5
     # --- LiDAR (Section 3.1: 3-D points to 2-D by dropping z, then Algorithm 2)
     lidar_echo: str = "last"  # "first" | "last"

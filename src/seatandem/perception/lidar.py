@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import frames
 from ..errors import InputError
 from ..messages import LidarScan, Obstacle, ObstacleList, Target
 from .config import DetectionConfig
@@ -86,17 +87,30 @@ def scan_points_3d(scan: LidarScan, cfg: DetectionConfig | None = None) -> NDArr
     return np.stack([rr * ce * np.cos(az), rr * ce * np.sin(az), rr * se], -1)
 
 
-def lidar_points_2d(scan: LidarScan, cfg: DetectionConfig | None = None) -> NDArray[np.float64]:
-    """Section 3.1: the 3-D points with z dropped, (n, 2) FLU (x fwd, y left), in scan order."""
-    return scan_points_3d(scan, cfg)[:, :2]
+def lidar_points_2d(scan: LidarScan, cfg: DetectionConfig | None = None,
+                    mount: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> NDArray[np.float64]:
+    """Section 3.1: the 3-D points with z dropped, (n, 2) in scan order, x fwd, y LEFT.
+
+    With ``mount`` = (x, y, yaw) of the sensor on the vehicle, given in the vehicle's FRD frame
+    (y starboard, yaw clockwise) as the vehicles' parameters are, the points are moved into the
+    vehicle's FLU frame: p = (x, -y) + R(-yaw) p_sensor (`frames.flu_to_frd` for the lever arm).
+    """
+    xy = scan_points_3d(scan, cfg)[:, :2]
+    mx, my, myaw = mount
+    if mx == 0.0 and my == 0.0 and myaw == 0.0:
+        return xy
+    arm = frames.flu_to_frd(np.array([mx, my]))
+    c, s = math.cos(-myaw), math.sin(-myaw)
+    return np.stack([arm[0] + c * xy[:, 0] - s * xy[:, 1], arm[1] + s * xy[:, 0] + c * xy[:, 1]], -1)
 
 
-def stack_layers(scans: list[LidarScan], poses: list, cfg: DetectionConfig) -> tuple[NDArray, NDArray]:
+def stack_layers(scans: list[LidarScan], poses: list, cfg: DetectionConfig,
+                 mount: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> tuple[NDArray, NDArray]:
     """All telegrams' 2-D points in one array, layers separated by NaN rows, and per-point poses."""
     sep = np.full((cfg.gap_tolerance + 1, 2), np.nan)
     pts, ps = [], []
     for s, p in zip(scans, poses):
-        xy = lidar_points_2d(s, cfg)
+        xy = lidar_points_2d(s, cfg, mount)
         pts += [xy, sep]
         ps.append(np.broadcast_to(np.asarray(pose_tuple(p)), (xy.shape[0] + sep.shape[0], 3)))
     if not pts:
@@ -105,10 +119,13 @@ def stack_layers(scans: list[LidarScan], poses: list, cfg: DetectionConfig) -> t
 
 
 def lidar_targets(scans: list[LidarScan], poses: list, cfg: DetectionConfig | None = None,
-                  stamp: float | None = None) -> list[Target]:
-    """Algorithm 2 on one LiDAR frame (one or more telegrams, each with the pose at its time)."""
+                  stamp: float | None = None, mount: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> list[Target]:
+    """Algorithm 2 on one LiDAR frame (one or more telegrams, each with the pose at its time).
+
+    ``mount``: the sensor's (x, y, yaw) on the vehicle in FRD (see `lidar_points_2d`).
+    """
     cfg = cfg or DetectionConfig()
-    pts, ps = stack_layers(scans, poses, cfg)
+    pts, ps = stack_layers(scans, poses, cfg, mount)
     if pts.shape[0] == 0:
         return []
     st = float(stamp if stamp is not None else max(s.stamp for s in scans))
@@ -118,7 +135,7 @@ def lidar_targets(scans: list[LidarScan], poses: list, cfg: DetectionConfig | No
 
 
 def lidar_obstacles(scans: list[LidarScan], poses: list, cfg: DetectionConfig | None = None,
-                    stamp: float | None = None) -> ObstacleList:
+                    stamp: float | None = None, mount: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> ObstacleList:
     """The obstacle list for the avoidance: one axis-aligned NED box per merged group of points.
 
     Groups as in `lidar_targets`; groups whose Eq 17 origins are closer than the merge distance
@@ -127,7 +144,7 @@ def lidar_obstacles(scans: list[LidarScan], poses: list, cfg: DetectionConfig | 
     """
     cfg = cfg or DetectionConfig()
     st = float(stamp if stamp is not None else (max(s.stamp for s in scans) if scans else 0.0))
-    pts, ps = stack_layers(scans, poses, cfg)
+    pts, ps = stack_layers(scans, poses, cfg, mount)
     if pts.shape[0] == 0:
         return ObstacleList(st, "ned", [])
     grp = group_points(pts, ps, cfg.gap_tolerance, cfg.lidar_split_distance_m)
@@ -184,6 +201,7 @@ class LidarDetector:
     counted in ``skipped``."""
 
     cfg: DetectionConfig = field(default_factory=DetectionConfig)
+    mount: tuple[float, float, float] = (0.0, 0.0, 0.0)
     skipped: int = 0
     last_error: str = ""
 
@@ -212,7 +230,7 @@ class LidarDetector:
             return None
         scans, poses = self._scans, self._poses
         self._scans, self._poses = [], []
-        raw = lidar_targets(scans, poses, self.cfg)
+        raw = lidar_targets(scans, poses, self.cfg, mount=self.mount)
         st = max(s.stamp for s in scans)
         tg = self.confirmer.update(raw, st) if self.cfg.confirm else raw
-        return LidarFrame(scans, poses, tg, raw, lidar_obstacles(scans, poses, self.cfg))
+        return LidarFrame(scans, poses, tg, raw, lidar_obstacles(scans, poses, self.cfg, mount=self.mount))

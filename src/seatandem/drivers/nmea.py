@@ -170,61 +170,74 @@ def decode_sentence(line: str | bytes, frame_id: str = "gnss", day_epoch: float 
     return out
 
 
+def _gga(f: list[str], frame_id: str, day_epoch: float) -> list:
+    _need(f, 10, "GGA")
+    q = f[6]
+    if q and not q.isdigit():
+        raise ProtocolError(f"bad GGA quality {q[:5]!r}")
+    nsat = f[7]
+    if nsat and not nsat.isdigit():
+        raise ProtocolError(f"bad GGA satellite count {nsat[:5]!r}")
+    return [GnssFix(day_epoch + _tod(f[1]), frame_id, _latlon(f[2], f[3], True), _latlon(f[4], f[5], False),
+                    _num(f[9], "altitude"), int(q) if q else 0, int(nsat) if nsat else 0, _num(f[8], "HDOP"))]
+
+
+def _rmc(f: list[str], frame_id: str, day_epoch: float) -> list:
+    _need(f, 10, "RMC")
+    status = f[2]
+    if status not in ("A", "V"):
+        raise ProtocolError(f"bad RMC status {status[:3]!r}")
+    day = _date(f[9]) if f[9] else day_epoch
+    sog = _num(f[7], "speed")
+    cog = _num(f[8], "course")
+    return [GnssFix(day + _tod(f[1]), frame_id, _latlon(f[3], f[4], True), _latlon(f[5], f[6], False), math.nan,
+                    1 if status == "A" else 0, 0, math.nan, sog * KNOT, cog * _D2R)]
+
+
+def _hdt(f: list[str], frame_id: str, day_epoch: float) -> list:
+    _need(f, 3, "HDT")
+    if f[2] not in ("T", ""):
+        raise ProtocolError(f"HDT reference must be T, got {f[2][:3]!r}")
+    h = _num(f[1], "heading")
+    return [Heading(math.nan, frame_id, h * _D2R, math.isfinite(h))]
+
+
+def _ths(f: list[str], frame_id: str, day_epoch: float) -> list:
+    _need(f, 3, "THS")
+    mode = f[2]
+    if mode not in ("A", "E", "M", "S", "V"):
+        raise ProtocolError(f"bad THS mode {mode[:3]!r}")
+    h = _num(f[1], "heading")
+    return [Heading(math.nan, frame_id, h * _D2R, mode != "V" and math.isfinite(h))]
+
+
+def _pashr(f: list[str], frame_id: str, day_epoch: float) -> list:
+    if len(f) < 7:
+        raise ProtocolError("PASHR needs 6 fields")
+    if f[3] not in ("T", ""):
+        raise ProtocolError(f"PASHR heading must be true (T), got {f[3][:3]!r}")
+    try:
+        h = float(f[2]) if f[2] else math.nan
+        roll = float(f[4]) if f[4] else math.nan
+        pitch = float(f[5]) if f[5] else math.nan
+    except ValueError:
+        raise ProtocolError("PASHR angle is not a number") from None
+    if math.isinf(h + roll + pitch):
+        raise ProtocolError("PASHR angle is not finite")
+    return [Attitude(day_epoch + _tod(f[1]), frame_id, roll * _D2R, pitch * _D2R, h * _D2R)]
+
+
+#: sentence type (address without the talker; proprietary ones whole) -> decoder
+HANDLERS = {"GGA": _gga, "RMC": _rmc, "HDT": _hdt, "THS": _ths, "PASHR": _pashr}
+
+
+def _kind(addr: str) -> str:
+    return addr if addr[0] == "P" else addr[2:]
+
+
 def _decode_fields(f: list[str], frame_id: str, day_epoch: float) -> list:
-    addr = f[0]
-    kind = addr[2:] if addr[0] != "P" else addr
-    if kind == "GGA":
-        _need(f, 10, "GGA")
-        q = f[6]
-        if q and not q.isdigit():
-            raise ProtocolError(f"bad GGA quality {q[:5]!r}")
-        nsat = f[7]
-        if nsat and not nsat.isdigit():
-            raise ProtocolError(f"bad GGA satellite count {nsat[:5]!r}")
-        return [GnssFix(stamp=day_epoch + _tod(f[1]), frame_id=frame_id, lat_deg=_latlon(f[2], f[3], True),
-                        lon_deg=_latlon(f[4], f[5], False), alt_m=_num(f[9], "altitude"),
-                        fix_quality=int(q) if q else 0, num_sats=int(nsat) if nsat else 0,
-                        hdop=_num(f[8], "HDOP"))]
-    if kind == "RMC":
-        _need(f, 10, "RMC")
-        status = f[2]
-        if status not in ("A", "V"):
-            raise ProtocolError(f"bad RMC status {status[:3]!r}")
-        day = _date(f[9]) if f[9] else day_epoch
-        sog = _num(f[7], "speed")
-        cog = _num(f[8], "course")
-        return [GnssFix(stamp=day + _tod(f[1]), frame_id=frame_id, lat_deg=_latlon(f[3], f[4], True),
-                        lon_deg=_latlon(f[5], f[6], False), alt_m=math.nan,
-                        fix_quality=1 if status == "A" else 0,
-                        speed_mps=sog * KNOT, course=cog * _D2R)]
-    if kind == "HDT":
-        _need(f, 3, "HDT")
-        if f[2] not in ("T", ""):
-            raise ProtocolError(f"HDT reference must be T, got {f[2][:3]!r}")
-        h = _num(f[1], "heading")
-        return [Heading(stamp=math.nan, frame_id=frame_id, heading=h * _D2R, valid=math.isfinite(h))]
-    if kind == "THS":
-        _need(f, 3, "THS")
-        mode = f[2]
-        if mode not in ("A", "E", "M", "S", "V"):
-            raise ProtocolError(f"bad THS mode {mode[:3]!r}")
-        h = _num(f[1], "heading")
-        return [Heading(stamp=math.nan, frame_id=frame_id, heading=h * _D2R, valid=mode != "V" and math.isfinite(h))]
-    if kind == "PASHR":
-        if len(f) < 7:
-            raise ProtocolError("PASHR needs 6 fields")
-        if f[3] not in ("T", ""):
-            raise ProtocolError(f"PASHR heading must be true (T), got {f[3][:3]!r}")
-        try:
-            h = float(f[2]) if f[2] else math.nan
-            roll = float(f[4]) if f[4] else math.nan
-            pitch = float(f[5]) if f[5] else math.nan
-        except ValueError:
-            raise ProtocolError("PASHR angle is not a number") from None
-        if math.isinf(h + roll + pitch):
-            raise ProtocolError("PASHR angle is not finite")
-        return [Attitude(day_epoch + _tod(f[1]), frame_id, roll * _D2R, pitch * _D2R, h * _D2R)]
-    return []
+    fn = HANDLERS.get(_kind(f[0]))
+    return fn(f, frame_id, day_epoch) if fn is not None else []
 
 
 def decode(data: bytes | str, frame_id: str = "gnss", day_epoch: float = 0.0,
@@ -250,6 +263,7 @@ def decode(data: bytes | str, frame_id: str = "gnss", day_epoch: float = 0.0,
         out: list = []
         pos = 0
         hexc = _HEXCHARS
+        handlers = HANDLERS
         for line in text.split("\n"):
             start = pos
             pos += len(line) + 1
@@ -272,10 +286,14 @@ def decode(data: bytes | str, frame_id: str = "gnss", day_epoch: float = 0.0,
                     if int(cs, 16) != calc:
                         raise ProtocolError(f"NMEA checksum mismatch: sent {cs}, computed {calc:02X}")
                     body = line[1:star]
-                f = body.split(",")
-                if len(f[0]) < 3:
-                    raise ProtocolError(f"bad NMEA address {f[0][:10]!r}")
-                ms = _decode_fields(f, frame_id, day_epoch)
+                c = body.find(",")
+                addr = body if c < 0 else body[:c]
+                if len(addr) < 3:
+                    raise ProtocolError(f"bad NMEA address {addr[:10]!r}")
+                fn = handlers.get(addr if addr[0] == "P" else addr[2:])
+                if fn is None:
+                    continue  # a sentence type this driver does not decode
+                ms = fn(body.split(","), frame_id, day_epoch)
                 if ms:
                     if stamp is not None:
                         for m in ms:

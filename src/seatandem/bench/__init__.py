@@ -33,6 +33,7 @@ class Benchmark:
 
 
 REGISTRY: dict[str, Benchmark] = {}
+IMPORT_ERRORS: dict[str, str] = {}  # bench module -> the error that kept it from loading
 
 
 def benchmark(name: str, unit: str, target: float, better: str = "lower", description: str = ""):
@@ -52,7 +53,10 @@ def benchmark(name: str, unit: str, target: float, better: str = "lower", descri
 def discover() -> dict[str, Benchmark]:
     for info in pkgutil.iter_modules(__path__):
         if not info.name.startswith("_"):
-            importlib.import_module(f"{__name__}.{info.name}")
+            try:
+                importlib.import_module(f"{__name__}.{info.name}")
+            except Exception as exc:  # reported by `seatandem bench`; the other benchmarks still run
+                IMPORT_ERRORS[info.name] = f"{type(exc).__name__}: {exc}"
     return REGISTRY
 
 

@@ -22,10 +22,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..bench import discover
+    from ..bench import IMPORT_ERRORS, discover
     from ..errors import ConfigError
 
     reg = discover()
+    for mod, err in IMPORT_ERRORS.items():
+        print(f"seatandem bench: benchmarks of {mod!r} could not load: {err}", file=sys.stderr)
     names = sorted(reg)
     if args.select:
         names = [n for n in names if any(fnmatch.fnmatch(n, g) for g in args.select)]
@@ -51,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"{name:32s} {value:14.4g} {b.unit:14s} target {op} {b.target:<10g} met: {mark}{extra}")
             sys.stdout.flush()
     if args.json:
-        print(dumps({"quick": args.quick, "benchmarks": rows}))
+        print(dumps({"quick": args.quick, "benchmarks": rows, "import_errors": IMPORT_ERRORS}))
     elif args.list:
         for r in rows:
             op = "<=" if r["better"] == "lower" else ">="

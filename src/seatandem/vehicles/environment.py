@@ -12,8 +12,11 @@ Wind loads use Fossen's simple area-based model (Fossen 2021, Handbook of Marine
 Hydrodynamics and Motion Control, 2nd ed., Sec 10.1.1, Eqs 10.10-10.14):
     X_wind = 1/2 rho_a V_rw^2 C_X(gamma_rw) A_Fw,   C_X = -c_x cos(gamma_rw)
     N_wind = 1/2 rho_a V_rw^2 C_N(gamma_rw) A_Lw L, C_N =  c_n sin(2 gamma_rw)
-with gamma_rw = -atan2(v_rw, u_rw) the relative wind angle of attack. The sway force is not
-applied because the paper's model has no sway dynamics (Section 2.2).
+with gamma_rw = -atan2(v_rw, u_rw) the wind's angle of attack. The velocity used is the true
+wind in the body frame (u_rw = -u_w, v_rw = -v_w): the boat's own air drag is already inside
+the hull damping identified from field data (Table 4), so adding the vessel's velocity would
+count it twice. The sway force is not applied because the paper's model has no sway dynamics
+(Section 2.2).
 """
 
 from __future__ import annotations

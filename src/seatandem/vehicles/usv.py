@@ -219,10 +219,12 @@ def _f(x0, x1, x2, x3, x4, x5, x6, x7, x8, x9, x10, x11, u0, u1, u2, u3, u4, u5,
     ts = fb * n_s * n_s * es
     tau_u = tp + ts  # Eq 13
     tau_r = l_pivot * (sp * tp + ss * ts)
-    # Wind (Fossen 2021 Sec 10.1.1) relative to the hull's velocity over ground, body frame;
-    # with gamma = -atan2(v_rw, u_rw): V^2 cos(gamma) = V u_rw and V^2 sin(2 gamma) = -2 u_rw v_rw.
-    u_rw = x3 + c * (u4 - u6) + s * (u5 - u7)
-    v_rw = x4 - s * (u4 - u6) + c * (u5 - u7)
+    # Wind (Fossen 2021 Sec 10.1.1) from the true wind in the body frame. The hull's own air
+    # drag is already inside the field-identified Table 4 damping, so the boat's velocity is
+    # not added (it would be counted twice). With gamma = -atan2(v_rw, u_rw):
+    # V^2 cos(gamma) = V u_rw and V^2 sin(2 gamma) = -2 u_rw v_rw.
+    u_rw = -(c * u6 + s * u7)
+    v_rw = s * u6 - c * u7
     x_wind = -kx * math.sqrt(u_rw * u_rw + v_rw * v_rw) * u_rw
     n_wind = -2.0 * kn * u_rw * v_rw
     return (c * x3 - s * x4 + u4,

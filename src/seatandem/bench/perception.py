@@ -219,3 +219,131 @@ def evaluate_lidar(n_scenes: int = 100, seed: int = 0, n_frames: int = 5, rain_p
                     q.errors.append(math.hypot(fr.targets[best].north - box.north, fr.targets[best].east - box.east))
                 q.false_targets += len(d) - len(ok)
     return qs
+
+
+# ----------------------------------------------------------------------------------- LiDAR speed
+def _lidar_world(n_solids: int = 20, seed: int = 0):
+    from ..sensors.world import Box, Buoy, Cylinder, Sphere, World
+
+    rng = np.random.default_rng(seed)
+    solids = []
+    for i in range(n_solids):
+        d, b = rng.uniform(5, 50), rng.uniform(-math.pi, math.pi)
+        n, e = d * math.cos(b), d * math.sin(b)
+        k = i % 4
+        if k == 0:
+            solids.append(Box(n, e, -0.5, rng.uniform(2, 4), rng.uniform(0.9, 1.4), 1.0, rng.uniform(-3, 3), optical=0.8))
+        elif k == 1:
+            solids.append(Buoy(n, e))
+        elif k == 2:
+            solids.append(Cylinder(n, e, rng.uniform(0.2, 0.5), -3.0, 5.0))
+        else:
+            solids.append(Sphere(n, e, -0.5, rng.uniform(0.3, 1.0)))
+    return World(depth_m=5.0, solids=tuple(solids))
+
+
+@benchmark("lidar_scan_sim_us", "us", 2000, "lower")
+def bench_lidar_sim(quick: bool) -> float:
+    """Ray casting one 4-layer MRS1000 scan (4 x 1101 rays, 3 echoes) against 20 solids."""
+    from ..sensors.lidar import Mrs1000, Mrs1000Params
+
+    world = _lidar_world()
+    lidar = Mrs1000(Mrs1000Params(rain_prob=0.02))
+    rng = np.random.default_rng(0)
+    return median_time_us(lambda: lidar.frame((0.0, 0.0, 0.0, 0.3), world, rng), 5 if quick else 50, 3 if quick else 7)
+
+
+@benchmark("lidar_scan_detect_us", "us", 300, "lower")
+def bench_lidar_detect(quick: bool) -> float:
+    """3-D -> 2-D + Algorithm 2 on one 4 x 1101-point scan (last echo, 20 solids in view)."""
+    from ..perception.config import DetectionConfig
+    from ..perception.lidar import lidar_targets
+    from ..sensors.lidar import Mrs1000, Mrs1000Params
+
+    lidar = Mrs1000(Mrs1000Params(rain_prob=0.02))
+    scans = lidar.frame((0.0, 0.0, 0.0, 0.3), _lidar_world(), np.random.default_rng(0))
+    poses = [(0.0, 0.0, 0.3)] * 4
+    cfg = DetectionConfig()
+    return median_time_us(lambda: lidar_targets(scans, poses, cfg), 20 if quick else 300, 3 if quick else 7)
+
+
+# ----------------------------------------------------------------------------------- quality
+_CACHE: dict = {}
+
+
+def _sonar_quality(quick: bool) -> tuple[Quality, Quality]:
+    key = ("sonar", quick)
+    if key not in _CACHE:
+        _CACHE[key] = evaluate_sonar(n_scenes=3 if quick else 200, seed=2020, n_sweeps=5)
+    return _CACHE[key]
+
+
+def _lidar_quality(quick: bool, rain: bool) -> tuple[Quality, Quality]:
+    key = ("lidar", quick, rain)
+    if key not in _CACHE:
+        _CACHE[key] = evaluate_lidar(n_scenes=2 if quick else 100, seed=2021, n_frames=5,
+                                     rain_prob=0.1 if rain else 0.0)
+    return _CACHE[key]
+
+
+_INF = float("inf")
+
+
+@benchmark("sonar_detect_rate_pct", "%", 95, "higher")
+def bench_sonar_rate(quick: bool) -> float:
+    """Buoy 2-9 m away in the sector: % of sweeps with a confirmed target within 1 m (200 lake scenes)."""
+    return _sonar_quality(quick)[1].detect_rate_pct
+
+
+@benchmark("sonar_median_error_m", "m", 0.3, "lower")
+def bench_sonar_err(quick: bool) -> float:
+    """Median distance of the confirmed target from the buoy [m]."""
+    return _sonar_quality(quick)[1].median_error_m
+
+
+@benchmark("sonar_false_targets_per_sweep", "1/sweep", 0.05, "lower")
+def bench_sonar_false(quick: bool) -> float:
+    """Confirmed targets farther than 1 m from the buoy, per sweep (bottom speckle false alarms)."""
+    return _sonar_quality(quick)[1].false_per_sweep
+
+
+@benchmark("sonar_detect_rate_pct_noconfirm", "%", 0, "higher")
+def bench_sonar_rate0(quick: bool) -> float:
+    """The paper's algorithm alone (no confirmation, no split), same scenes: informational."""
+    return _sonar_quality(quick)[0].detect_rate_pct
+
+
+@benchmark("sonar_median_error_m_noconfirm", "m", _INF, "lower")
+def bench_sonar_err0(quick: bool) -> float:
+    """The paper's algorithm alone: median localization error [m], informational."""
+    return _sonar_quality(quick)[0].median_error_m
+
+
+@benchmark("sonar_false_targets_per_sweep_noconfirm", "1/sweep", _INF, "lower")
+def bench_sonar_false0(quick: bool) -> float:
+    """The paper's algorithm alone: false targets per sweep, informational."""
+    return _sonar_quality(quick)[0].false_per_sweep
+
+
+@benchmark("lidar_localized_pct", "%", 95, "higher")
+def bench_lidar_rate(quick: bool) -> float:
+    """Boat-sized box 5-50 m away: % of scans with a target within 0.5 m of its hull (100 scenes)."""
+    return _lidar_quality(quick, False)[1].detect_rate_pct
+
+
+@benchmark("lidar_rain_localized_pct", "%", 95, "higher")
+def bench_lidar_rain_rate(quick: bool) -> float:
+    """As lidar_localized_pct with rain clutter on 10 % of the beams, last echo."""
+    return _lidar_quality(quick, True)[1].detect_rate_pct
+
+
+@benchmark("lidar_rain_false_targets_per_scan", "1/scan", 0.05, "lower")
+def bench_lidar_rain_false(quick: bool) -> float:
+    """Targets farther than 0.5 m from the boat per scan, rain on 10 % of the beams, last echo."""
+    return _lidar_quality(quick, True)[1].false_per_sweep
+
+
+@benchmark("lidar_rain_false_targets_per_scan_noconfirm", "1/scan", _INF, "lower")
+def bench_lidar_rain_false0(quick: bool) -> float:
+    """The paper's algorithm alone (last echo, no split/min-points/confirmation) in rain: informational."""
+    return _lidar_quality(quick, True)[0].false_per_sweep

@@ -222,21 +222,29 @@ def _merge_labels(origins: NDArray, merge_distance_m: float) -> NDArray[np.int64
     labels = np.arange(g)
     if g < 2:
         return labels
-    d = np.hypot(origins[:, None, 0] - origins[None, :, 0], origins[:, None, 1] - origins[None, :, 1])
-    adj = d < merge_distance_m
-    while True:  # label propagation: converges in at most g rounds, typically 1-2
-        new = np.min(np.where(adj, labels[None, :], g), axis=1)
-        new = np.minimum(new, labels)
+    d2 = (origins[:, None, 0] - origins[None, :, 0]) ** 2 + (origins[:, None, 1] - origins[None, :, 1]) ** 2
+    i, j = np.nonzero(d2 < merge_distance_m * merge_distance_m)
+    up = i < j
+    i, j = i[up], j[up]
+    if i.size == 0:
+        return labels
+    # connected components by min-label propagation over the edge list with pointer jumping
+    while True:
+        m = np.minimum(labels[i], labels[j])
+        new = labels.copy()
+        np.minimum.at(new, i, m)
+        np.minimum.at(new, j, m)
+        new = new[new]
         if np.array_equal(new, labels):
             break
         labels = new
-    _, labels = np.unique(labels, return_inverse=True)
-    return labels
+    _, lab = np.unique(labels, return_inverse=True)
+    return lab.astype(np.int64)
 
 
 def localize_targets(points_xy: ArrayLike, pose: ArrayLike, merge_distance_m: float, *,
                      gap_tolerance: int = 0, split_distance_m: float = math.inf, min_points: int = 1,
-                     stamp: float = 0.0, frame_id: str = "ned") -> list[Target]:
+                     stamp: float = 0.0, frame_id: str = "ned", fast: bool = True) -> list[Target]:
     """Algorithm 2: target origins in NED from one scan.
 
     ``points_xy`` (n, 2) in scan order, x forward, y LEFT, NaN rows where a beam has no hit;
@@ -246,7 +254,28 @@ def localize_targets(points_xy: ArrayLike, pose: ArrayLike, merge_distance_m: fl
     ``merge_distance_m`` are one target (line 12), at the hit-weighted mean of the origins.
     ``Target.extent_m`` is the largest distance of a group point from the target, ``hits`` the
     number of points. Groups with fewer than ``min_points`` points are dropped (beyond the paper).
+    ``fast`` runs the numba kernel (`_fast.localize_kernel`), else the numpy reference path.
     """
+    if not fast:
+        return _localize_numpy(points_xy, pose, merge_distance_m, gap_tolerance=gap_tolerance,
+                               split_distance_m=split_distance_m, min_points=min_points, stamp=stamp,
+                               frame_id=frame_id)
+    if not (isinstance(merge_distance_m, (int, float)) and merge_distance_m > 0):
+        raise InputError(f"localize_targets: merge_distance_m must be > 0, got {merge_distance_m!r}")
+    p, q = _check_points_pose(points_xy, pose)
+    from ._fast import localize_kernel
+
+    out = localize_kernel(np.ascontiguousarray(p), np.ascontiguousarray(q.reshape(-1, 3)), q.ndim == 2,
+                          float(merge_distance_m), int(gap_tolerance), float(split_distance_m), int(min_points))
+    st = float(stamp)
+    return [Target(stamp=st, frame_id=frame_id, north=float(r[0]), east=float(r[1]), extent_m=float(r[2]),
+                   hits=int(r[3]), confirmations=1) for r in out.tolist()]
+
+
+def _localize_numpy(points_xy: ArrayLike, pose: ArrayLike, merge_distance_m: float, *,
+                     gap_tolerance: int = 0, split_distance_m: float = math.inf, min_points: int = 1,
+                     stamp: float = 0.0, frame_id: str = "ned") -> list[Target]:
+    """The numpy path of `localize_targets` (reference for the numba kernel)."""
     if not (isinstance(merge_distance_m, (int, float)) and merge_distance_m > 0):
         raise InputError(f"localize_targets: merge_distance_m must be > 0, got {merge_distance_m!r}")
     grp = group_points(points_xy, pose, gap_tolerance, split_distance_m)
@@ -258,7 +287,6 @@ def localize_targets(points_xy: ArrayLike, pose: ArrayLike, merge_distance_m: fl
     if not keep.any():
         return []
     origins, counts = origins[keep], counts[keep]
-    starts, ends = grp.start[keep], grp.end[keep]
     labels = _merge_labels(origins, merge_distance_m)
     n_t = int(labels.max()) + 1
     w = counts.astype(float)
@@ -266,8 +294,11 @@ def localize_targets(points_xy: ArrayLike, pose: ArrayLike, merge_distance_m: fl
     on = np.bincount(labels, w * origins[:, 0], n_t) / wsum
     oe = np.bincount(labels, w * origins[:, 1], n_t) / wsum
     # extent: farthest point of the merged groups from the target origin
-    member = np.repeat(labels, counts)
-    pts = np.concatenate([grp.ned[s:e + 1] for s, e in zip(starts, ends)]) if len(starts) > 1 else grp.ned[starts[0]:ends[0] + 1]
+    gid = np.repeat(np.arange(len(grp)), grp.counts)  # group of every valid point
+    kept_idx = np.cumsum(keep) - 1  # index among the kept groups
+    keep_pt = keep[gid]
+    pts = grp.ned[keep_pt]
+    member = labels[kept_idx[gid[keep_pt]]]
     dist = np.hypot(pts[:, 0] - on[member], pts[:, 1] - oe[member])
     ext = np.zeros(n_t)
     np.maximum.at(ext, member, dist)

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
@@ -104,18 +105,85 @@ def lidar_points_2d(scan: LidarScan, cfg: DetectionConfig | None = None,
     return np.stack([arm[0] + c * xy[:, 0] - s * xy[:, 1], arm[1] + s * xy[:, 0] + c * xy[:, 1]], -1)
 
 
+@lru_cache(maxsize=64)
+def _trig(angle_min: float, inc: float, n: int, elevations: tuple) -> NDArray[np.float64]:
+    """cos(el) cos(az) and cos(el) sin(az) per layer, (L, n, 2) (the z-dropping projection)."""
+    az = angle_min + inc * np.arange(n)
+    ce = np.cos(np.asarray(elevations))[:, None]
+    return np.stack([ce * np.cos(az), ce * np.sin(az)], -1)
+
+
 def stack_layers(scans: list[LidarScan], poses: list, cfg: DetectionConfig,
                  mount: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> tuple[NDArray, NDArray]:
-    """All telegrams' 2-D points in one array, layers separated by NaN rows, and per-point poses."""
-    sep = np.full((cfg.gap_tolerance + 1, 2), np.nan)
-    pts, ps = [], []
-    for s, p in zip(scans, poses):
-        xy = lidar_points_2d(s, cfg, mount)
-        pts += [xy, sep]
-        ps.append(np.broadcast_to(np.asarray(pose_tuple(p)), (xy.shape[0] + sep.shape[0], 3)))
-    if not pts:
-        return np.zeros((0, 2)), np.zeros((0, 3))
-    return np.concatenate(pts), np.concatenate(ps)
+    """All telegrams' 2-D points in one array, layers separated by NaN rows, and the poses.
+
+    Returns ``(points (m, 2), pose)`` with pose (3,) when every telegram has the same pose,
+    else one row per point. Vectorized over the telegrams when they share the azimuth grid.
+    """
+    if not scans:
+        return np.zeros((0, 2)), np.zeros(3)
+    if len(poses) != len(scans):
+        raise InputError(f"lidar: {len(scans)} telegrams but {len(poses)} poses")
+    pt = [pose_tuple(p) for p in poses]
+    same_pose = all(p == pt[0] for p in pt)
+    n = np.asarray(scans[0].ranges_m).shape[-1]
+    a0, da = float(scans[0].angle_min), float(scans[0].angle_increment)
+    gap = cfg.gap_tolerance + 1
+    uniform = all(np.asarray(s.ranges_m).shape == np.asarray(scans[0].ranges_m).shape
+                  and s.angle_min == a0 and s.angle_increment == da for s in scans)
+    if not uniform:
+        sep = np.full((gap, 2), np.nan)
+        pts, ps = [], []
+        for s, p in zip(scans, pt):
+            xy = lidar_points_2d(s, cfg, mount)
+            pts += [xy, sep]
+            ps.append(np.broadcast_to(np.asarray(p), (xy.shape[0] + gap, 3)))
+        return np.concatenate(pts), (np.asarray(pt[0]) if same_pose else np.concatenate(ps))
+    try:
+        R = np.stack([np.asarray(s.ranges_m, dtype=float).reshape(-1, n) for s in scans], 1)  # (e, L, n)
+        for s in scans:
+            if np.shape(s.rssi) != np.shape(s.ranges_m):
+                raise InputError(f"lidar scan: rssi shape {np.shape(s.rssi)} differs from ranges shape "
+                                 f"{np.shape(s.ranges_m)}")
+            if not (math.isfinite(float(s.elevation))):
+                raise InputError("lidar scan: elevation must be finite")
+    except (TypeError, ValueError, AttributeError) as exc:
+        if isinstance(exc, InputError):
+            raise
+        raise InputError(f"lidar scan: malformed telegram ({exc})") from None
+    if n == 0:
+        raise InputError("lidar scan: no points")
+    trig = _trig(a0, da, n, tuple(float(s.elevation) for s in scans))
+    if cfg.lidar_rssi_min > 0:  # numpy path with the RSSI gate
+        rs = np.stack([np.asarray(s.rssi, dtype=float).reshape(-1, n) for s in scans], 1)
+        if (R < 0).any() or np.isinf(R).any():
+            raise InputError("lidar scan: ranges must be >= 0 or NaN (no echo)")
+        rr = np.empty((len(scans), n))
+        for i in range(len(scans)):
+            r1, q1 = select_echo(R[:, i], rs[:, i], cfg.lidar_echo)
+            ok = (r1 >= cfg.lidar_min_range_m) & (r1 <= cfg.lidar_max_range_m) & (q1 >= cfg.lidar_rssi_min)
+            rr[i] = np.where(ok, r1, np.nan)
+        out = np.full((len(scans), n + gap, 2), np.nan)
+        out[:, :n, :] = rr[..., None] * trig
+    else:
+        from ._fast import project_kernel
+
+        flat, bad = project_kernel(R, trig, float(cfg.lidar_min_range_m), float(cfg.lidar_max_range_m),
+                                   cfg.lidar_echo == "last", gap)
+        if bad:
+            raise InputError("lidar scan: ranges must be >= 0 or NaN (no echo)")
+        out = flat.reshape(len(scans), n + gap, 2)
+    mx, my, myaw = mount
+    if not (mx == 0.0 and my == 0.0 and myaw == 0.0):
+        arm = frames.flu_to_frd(np.array([mx, my]))
+        c, s_ = math.cos(-myaw), math.sin(-myaw)
+        x, y = out[..., 0].copy(), out[..., 1].copy()
+        out[..., 0] = arm[0] + c * x - s_ * y
+        out[..., 1] = arm[1] + s_ * x + c * y
+    pts = out.reshape(-1, 2)
+    if same_pose:
+        return pts, np.asarray(pt[0])
+    return pts, np.repeat(np.asarray(pt), n + gap, axis=0)
 
 
 def lidar_targets(scans: list[LidarScan], poses: list, cfg: DetectionConfig | None = None,

@@ -143,40 +143,58 @@ class Mrs1000:
         hits = world.raycast(o, dirs, p.range_max_m)
         n_l, n_p = len(layers), p.n_points
         t = hits.t
+        N = t.size
         refl = hits.optical * hits.cos_incidence
-        rmax = p.range_max_m * np.sqrt(np.clip(refl / 0.9, 0, None))
-        ok = np.isfinite(t) & (t <= rmax)
-        hard = np.where(ok, t + rng.normal(0.0, p.range_noise_m, t.size) if p.range_noise_m > 0 else t, np.nan)
-        hard_q = np.where(ok, 254 * np.clip(refl * np.minimum(1.0, (10.0 / np.maximum(hard, 1e-3)) ** 2), 0, 1), np.nan)
+        hi = np.flatnonzero(np.isfinite(t))
+        ok = t[hi] <= p.range_max_m * np.sqrt(refl[hi] / 0.9)
+        hi = hi[ok]
+        th = t[hi] + rng.normal(0.0, p.range_noise_m, hi.size) if p.range_noise_m > 0 else t[hi]
+        hard = np.full(N, np.nan)
+        hard_q = np.full(N, np.nan)
+        hard[hi] = th
+        hard_q[hi] = 254 * np.clip(refl[hi] * np.minimum(1.0, (10.0 / np.maximum(th, 1e-3)) ** 2), 0, 1)
         if p.water_return_prob > 0:
             with np.errstate(divide="ignore", invalid="ignore"):
                 tw = np.where(dirs[:, 2] > 0, -o[2] / dirs[:, 2], np.inf)
-            wr = hits.water & (rng.random(t.size) < p.water_return_prob) & (tw <= p.range_max_m)
-            hard = np.where(wr, tw, hard)
-            hard_q = np.where(wr, rng.uniform(2, 30, t.size), hard_q)
-        echoes = [hard]
-        rssi = [hard_q]
+            wr = np.flatnonzero(hits.water & (rng.random(N) < p.water_return_prob) & (tw <= p.range_max_m))
+            hard[wr] = tw[wr]
+            hard_q[wr] = rng.uniform(2, 30, wr.size)
+        # clutter: near echoes in front of the hard echo (rain, fog), at most one of each per beam
+        clut_r, clut_q = [], []
         for prob, mean in ((p.rain_prob, p.rain_mean_m), (p.fog_prob, p.fog_mean_m)):
             if prob > 0:
-                rc = p.range_min_m + rng.exponential(mean, t.size)
-                m = (rng.random(t.size) < prob) & (rc < CLUTTER_MAX_M) & ~(rc >= hard)
-                echoes.append(np.where(m, rc, np.nan))
-                rssi.append(np.where(m, rng.uniform(2, 20, t.size), np.nan))
-        R = np.stack(echoes)  # (k, L*n)
-        Q = np.stack(rssi)
-        R = np.where((R >= p.range_min_m) & (R <= p.range_max_m), R, np.nan)
-        order = np.argsort(np.where(np.isnan(R), np.inf, R), axis=0)[: p.max_echoes]
-        R = np.take_along_axis(R, order, 0)
-        Q = np.where(np.isnan(R), np.nan, np.take_along_axis(Q, order, 0))
-        if R.shape[0] < p.max_echoes:
-            pad = np.full((p.max_echoes - R.shape[0], R.shape[1]), np.nan)
-            R, Q = np.concatenate([R, pad]), np.concatenate([Q, pad])
+                sel = np.flatnonzero(rng.random(N) < prob)
+                rc = p.range_min_m + rng.exponential(mean, sel.size)
+                keep = (rc < CLUTTER_MAX_M) & ~(rc >= hard[sel])
+                cr = np.full(N, np.nan)
+                cq = np.full(N, np.nan)
+                cr[sel[keep]] = rc[keep]
+                cq[sel[keep]] = rng.uniform(2, 20, int(keep.sum()))
+                clut_r.append(cr)
+                clut_q.append(cq)
+        hard = np.where(hard <= p.range_max_m, hard, np.nan)
+        R = np.full((3, N), np.nan)
+        Q = np.full((3, N), np.nan)
+        R[0], Q[0] = hard, hard_q
+        if clut_r:
+            cr = np.stack(clut_r)
+            cq = np.stack(clut_q)
+            rays = np.flatnonzero((~np.isnan(cr)).any(axis=0))
+            sub_r = np.concatenate([cr[:, rays], hard[None, rays]])  # clutter (<= 2 rows) then hard
+            sub_q = np.concatenate([cq[:, rays], hard_q[None, rays]])
+            key = np.where(np.isnan(sub_r), np.inf, sub_r)
+            srt = np.argsort(key, axis=0)
+            sub_r = np.take_along_axis(sub_r, srt, 0)[:3]
+            sub_q = np.take_along_axis(sub_q, srt, 0)[:3]
+            R[: sub_r.shape[0], rays] = sub_r
+            Q[: sub_q.shape[0], rays] = sub_q
+        R, Q = R[: p.max_echoes], Q[: p.max_echoes]
         R = R.reshape(p.max_echoes, n_l, n_p)
         Q = Q.reshape(p.max_echoes, n_l, n_p)
         inc = math.radians(p.step_deg)
         return [LidarScan(stamp=float(stamp), frame_id=p.frame_id, layer=int(L),
                           elevation=math.radians(p.layers_deg[L]), angle_min=p.angle_min, angle_increment=inc,
-                          ranges_m=R[:, i, :].copy(), rssi=Q[:, i, :].copy(), range_min_m=p.range_min_m,
+                          ranges_m=R[:, i, :], rssi=Q[:, i, :], range_min_m=p.range_min_m,
                           range_max_m=p.range_max_m) for i, L in enumerate(layers)]
 
     def frame(self, pose, world: World, rng: np.random.Generator, stamp: float = 0.0) -> list[LidarScan]:

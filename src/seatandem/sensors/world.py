@@ -288,6 +288,18 @@ class World:
                 out[kind]["bound"] = _bounding(kind, p)
         return out
 
+    @cached_property
+    def _all_bounds(self) -> tuple[NDArray, dict]:
+        """All primitives' bounding circles in one array and each kind's index range in it."""
+        rows, ranges, k = [], {}, 0
+        for kind in ("cyl", "sph", "box"):
+            g = self._prims.get(kind)
+            if g is not None:
+                rows.append(g["bound"])
+                ranges[kind] = (k, k + g["bound"].shape[0])
+                k += g["bound"].shape[0]
+        return (np.concatenate(rows) if rows else np.zeros((0, 3))), ranges
+
     # ------------------------------------------------------------------ ray casting (LiDAR)
     def raycast(self, origin, dirs, max_range: float = np.inf) -> RayHits:
         """Nearest hard hit of each ray ``origin + t * dirs`` (unit directions, NED, (R, 3)).
@@ -301,23 +313,23 @@ class World:
         d = np.asarray(dirs, dtype=float).reshape(-1, 3)
         nr = d.shape[0]
         t_best = np.full(nr, np.inf)
-        prim_best = np.full(nr, -1, dtype=np.int64)
-        kind_best = np.full(nr, -1, dtype=np.int64)
+        solid = np.full(nr, -1, dtype=np.int64)
+        optical = np.zeros(nr)
         cos_best = np.zeros(nr)
         if nr == 0:
             return RayHits(np.zeros(0), np.zeros(0, np.int64), np.zeros(0), np.zeros(0), np.zeros(0, bool))
         az = np.arctan2(d[:, 1], d[:, 0])
-        for k_idx, kind in enumerate(("cyl", "sph", "box")):
+        order = np.argsort(az)
+        az_sorted = az[order]
+        allb = self._all_bounds
+        ri_all, pj_all = _candidates(allb[0], o, order, az_sorted)
+        for kind in ("cyl", "sph", "box"):
             g = self._prims.get(kind)
             if g is None:
                 continue
-            bn, be, br = g["bound"][:, 0] - o[0], g["bound"][:, 1] - o[1], g["bound"][:, 2]
-            dist = np.hypot(bn, be)
-            bear = np.arctan2(be, bn)
-            with np.errstate(invalid="ignore"):
-                half = np.where(dist > br, np.arcsin(np.clip(br / np.maximum(dist, 1e-12), 0, 1)), np.pi) + 1e-6
-            dif = np.abs((az[:, None] - bear[None, :] + np.pi) % (2 * np.pi) - np.pi)
-            ri, pj = np.nonzero(dif <= half[None, :])
+            lo, hi = allb[1][kind]
+            sel = (pj_all >= lo) & (pj_all < hi)
+            ri, pj = ri_all[sel], pj_all[sel] - lo
             if ri.size == 0:
                 continue
             t, cosi = _intersect(kind, g["p"][pj], o, d[ri])
@@ -326,16 +338,16 @@ class World:
             if ri.size == 0:
                 continue
             # nearest per ray: sort by (ray, t) and take the first of each ray
-            order = np.lexsort((t, ri))
-            ri, pj, t, cosi = ri[order], pj[order], t[order], cosi[order]
+            srt = np.lexsort((t, ri))
+            ri, pj, t, cosi = ri[srt], pj[srt], t[srt], cosi[srt]
             first = np.ones(ri.size, bool)
             first[1:] = ri[1:] != ri[:-1]
             ri, pj, t, cosi = ri[first], pj[first], t[first], cosi[first]
             better = t < t_best[ri]
             ri, pj, t, cosi = ri[better], pj[better], t[better], cosi[better]
             t_best[ri] = t
-            prim_best[ri] = pj
-            kind_best[ri] = k_idx
+            solid[ri] = g["solid"][pj]
+            optical[ri] = g["optical"][pj]
             cos_best[ri] = cosi
         # the water surface z = 0 (for rays from above going down)
         water = np.zeros(nr, bool)
@@ -346,16 +358,8 @@ class World:
             t_best = np.where(water, np.inf, t_best)
             water &= tw < max_range
         hit = np.isfinite(t_best)
-        solid = np.full(nr, -1, dtype=np.int64)
-        optical = np.zeros(nr)
-        for k_idx, kind in enumerate(("cyl", "sph", "box")):
-            m = hit & (kind_best == k_idx)
-            if m.any():
-                g = self._prims[kind]
-                solid[m] = g["solid"][prim_best[m]]
-                optical[m] = g["optical"][prim_best[m]]
-        t_out = np.where(hit, t_best, np.nan)
-        return RayHits(t_out, solid, optical, np.where(hit, cos_best, 0.0), water)
+        return RayHits(np.where(hit, t_best, np.nan), np.where(hit, solid, -1), np.where(hit, optical, 0.0),
+                       np.where(hit, cos_best, 0.0), water)
 
     # ------------------------------------------------------------------ scatterers (sonar)
     @cached_property
@@ -385,6 +389,39 @@ class World:
 
 
 # ----------------------------------------------------------------------------------- geometry
+def _candidates(bound: NDArray, o: NDArray, order: NDArray, az_sorted: NDArray) -> tuple[NDArray, NDArray]:
+    """(ray, primitive) pairs whose horizontal bearing lies within each primitive's bounding
+    circle seen from ``o``: a binary search in the rays sorted by azimuth per primitive."""
+    bn, be, br = bound[:, 0] - o[0], bound[:, 1] - o[1], bound[:, 2]
+    dist = np.hypot(bn, be)
+    bear = np.arctan2(be, bn)
+    inside = dist <= br
+    half = np.arcsin(np.clip(br / np.maximum(dist, 1e-12), 0.0, 1.0)) + 1e-6
+    lo_a, hi_a = bear - half, bear + half
+    los = np.searchsorted(az_sorted, lo_a)
+    his = np.searchsorted(az_sorted, hi_a, side="right")
+    # intervals that wrap through +-pi get a second piece
+    nr = az_sorted.size
+    wrap_lo, wrap_hi = lo_a < -np.pi, hi_a > np.pi
+    los2 = np.where(wrap_lo, np.searchsorted(az_sorted, lo_a + 2 * np.pi), 0)
+    his2 = np.where(wrap_lo, nr, np.where(wrap_hi, np.searchsorted(az_sorted, hi_a - 2 * np.pi, side="right"), 0))
+    los = np.where(inside, 0, los)
+    his = np.where(inside, nr, his)
+    his2 = np.where(inside, 0, his2)
+    m = bound.shape[0]
+    lo_all = np.concatenate([los, los2])
+    hi_all = np.concatenate([his, his2])
+    j_all = np.concatenate([np.arange(m), np.arange(m)])
+    ln = np.maximum(hi_all - lo_all, 0)
+    total = int(ln.sum())
+    if total == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    # concatenated ranges lo..hi-1 without a Python loop
+    start = np.cumsum(ln) - ln
+    pos = np.arange(total) - np.repeat(start - lo_all, ln)
+    return order[pos], np.repeat(j_all, ln)
+
+
 def _bounding(kind: str, p: NDArray) -> NDArray:
     """Bounding circle (north, east, radius) of each primitive (horizontal plane)."""
     if kind == "cyl":

@@ -1,0 +1,145 @@
+"""Numba fast path of Algorithm 2 (`detection.localize_targets`), beside the checked numpy one.
+
+Same arithmetic as the numpy path (Eqs 15-18, Eq 17 midpoints, single-linkage merging,
+hit-weighted origins, extents); tests/perception check that the two agree. Inputs are
+validated by the public function before they get here.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def localize_kernel(pts, poses, per_point, merge_d, gap_tol, split_d, min_points):
+    """pts (n, 2) FLU with NaN rows, poses (n, 3) or (1, 3); returns (north, east, extent, hits) per target."""
+    n = pts.shape[0]
+    ned = np.empty((n, 2))
+    m = 0
+    idx = np.empty(n, np.int64)
+    for k in range(n):
+        x, y = pts[k, 0], pts[k, 1]
+        if math.isnan(x) or math.isnan(y):
+            continue
+        p = k if per_point else 0
+        c, s = math.cos(poses[p, 2]), math.sin(poses[p, 2])
+        ned[m, 0] = poses[p, 0] + c * x + s * y  # Eqs 15-18
+        ned[m, 1] = poses[p, 1] + s * x - c * y
+        idx[m] = k
+        m += 1
+    # groups of consecutive valid points (Algorithm 2, line 3)
+    start = np.empty(m, np.int64)
+    end = np.empty(m, np.int64)
+    g = 0
+    for q in range(m):
+        new = q == 0
+        if not new:
+            if idx[q] - idx[q - 1] > gap_tol + 1:
+                new = True
+            elif split_d < np.inf:
+                dn = ned[q, 0] - ned[q - 1, 0]
+                de = ned[q, 1] - ned[q - 1, 1]
+                if dn * dn + de * de > split_d * split_d:
+                    new = True
+        if new:
+            if g > 0:
+                end[g - 1] = q - 1
+            start[g] = q
+            g += 1
+    if g > 0:
+        end[g - 1] = m - 1
+    # Eq 17 origins of the groups with enough points
+    on = np.empty(g)
+    oe = np.empty(g)
+    cnt = np.empty(g, np.int64)
+    gs = np.empty(g, np.int64)
+    ge = np.empty(g, np.int64)
+    h = 0
+    for a in range(g):
+        c_ = end[a] - start[a] + 1
+        if c_ < min_points:
+            continue
+        on[h] = 0.5 * (ned[start[a], 0] + ned[end[a], 0])
+        oe[h] = 0.5 * (ned[start[a], 1] + ned[end[a], 1])
+        cnt[h] = c_
+        gs[h] = start[a]
+        ge[h] = end[a]
+        h += 1
+    # single-linkage merge (Algorithm 2, line 12): union-find
+    parent = np.arange(h)
+    md2 = merge_d * merge_d
+    for a in range(h):
+        for b in range(a + 1, h):
+            dn = on[a] - on[b]
+            de = oe[a] - oe[b]
+            if dn * dn + de * de < md2:
+                ra = a
+                while parent[ra] != ra:
+                    ra = parent[ra]
+                rb = b
+                while parent[rb] != rb:
+                    rb = parent[rb]
+                if ra != rb:
+                    if ra < rb:
+                        parent[rb] = ra
+                    else:
+                        parent[ra] = rb
+    lab = np.empty(h, np.int64)
+    roots = np.full(h, -1, np.int64)
+    nt = 0
+    for a in range(h):
+        r = a
+        while parent[r] != r:
+            r = parent[r]
+        if roots[r] < 0:
+            roots[r] = nt
+            nt += 1
+        lab[a] = roots[r]
+    out = np.zeros((nt, 4))
+    for a in range(h):
+        t = lab[a]
+        out[t, 0] += cnt[a] * on[a]
+        out[t, 1] += cnt[a] * oe[a]
+        out[t, 3] += cnt[a]
+    for t in range(nt):
+        out[t, 0] /= out[t, 3]
+        out[t, 1] /= out[t, 3]
+    for a in range(h):
+        t = lab[a]
+        for q in range(gs[a], ge[a] + 1):
+            dn = ned[q, 0] - out[t, 0]
+            de = ned[q, 1] - out[t, 1]
+            d = math.sqrt(dn * dn + de * de)
+            if d > out[t, 2]:
+                out[t, 2] = d
+    return out
+
+
+@njit(cache=True)
+def project_kernel(R, trig, rmin, rmax, last, gap):
+    """Echo selection + range gate + 3-D -> 2-D for telegrams R (e, L, n) on one azimuth grid.
+
+    trig (L, n, 2) = cos(el) (cos az, sin az). Returns (points (L*(n+gap), 2) with NaN rows,
+    bad) where bad is True if a range is negative or infinite (the caller raises).
+    """
+    e, L, n = R.shape
+    out = np.full((L * (n + gap), 2), np.nan)
+    bad = False
+    for l in range(L):
+        base = l * (n + gap)
+        for k in range(n):
+            r = np.nan
+            for q in range(e):
+                v = R[e - 1 - q, l, k] if last else R[q, l, k]
+                if v < 0 or v == np.inf:
+                    bad = True
+                if not math.isnan(v):
+                    r = v
+                    break
+            if r >= rmin and r <= rmax:
+                out[base + k, 0] = r * trig[l, k, 0]
+                out[base + k, 1] = r * trig[l, k, 1]
+    return out, bad

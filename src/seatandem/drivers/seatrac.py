@@ -153,7 +153,7 @@ class _R:
         self.b, self.p = b, p
 
     def take(self, fmt: str):
-        size = struct.calcsize(fmt)
+        size = struct.calcsize("<" + fmt)
         if self.p + size > len(self.b):
             raise ProtocolError(f"SeaTrac message truncated at byte {self.p}")
         v = struct.unpack_from("<" + fmt, self.b, self.p)

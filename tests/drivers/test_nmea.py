@@ -164,5 +164,5 @@ def test_stream_reader_generic_with_file(tmp_path):
     p = tmp_path / "rec.nmea"
     p.write_bytes(b"xx" + nmea.encode(Heading(0.0, "g", 1.0)) * 3)
     with open(p, "rb") as f:
-        r = StreamReader(f, nmea.NmeaFramer(), nmea.decode_sentence)
+        r = StreamReader(f, nmea.NmeaFramer(), nmea.decode_sentence, stop_on_empty=True)
         assert len(list(r.messages())) == 3

@@ -190,3 +190,53 @@ def test_tcp_reader_on_loopback(sick_payloads):
     assert sum(isinstance(m, LidarScan) for m in msgs) == 43
     assert sum(isinstance(m, ImuSample) for m in msgs) == 87
     assert reader.stats.garbage_bytes == 6 * len(sick_payloads)
+
+
+def test_client_startup_dialogue_against_recorded_device(sick_payloads):
+    """A fake MRS1104 on 127.0.0.1 answers each start-up command with the recorded answer of the
+    same name, then streams the recorded telegrams; the client gets through and reads 43 scans."""
+    answers: dict[tuple[str, str], bytes] = {}
+    stream_telegrams = []
+    for p in sick_payloads:
+        (m,) = sick.decode(p)
+        if isinstance(m, SopasReply):
+            answers.setdefault((m.kind, m.name), p)
+        else:
+            stream_telegrams.append(p)
+    srv = socket.socket()
+    srv.bind(("127.0.0.1", 0))
+    srv.listen(1)
+    port = srv.getsockname()[1]
+    seen = []
+
+    def serve():
+        conn, _ = srv.accept()
+        framer = sick.SickFramer()
+        with conn:
+            while True:
+                data = conn.recv(4096)
+                if not data:
+                    break
+                for fr in framer.feed(data):
+                    (cmd,) = sick.decode(fr)
+                    seen.append(f"{cmd.kind} {cmd.name}")
+                    conn.sendall(answers[({"sMN": "sAN", "sWN": "sWA", "sRN": "sRA", "sEN": "sEA"}[cmd.kind], cmd.name)])
+                    if cmd.kind == "sEN" and cmd.name == "InertialMeasurementUnit":
+                        for t in stream_telegrams:
+                            conn.sendall(t)
+                        return
+        srv.close()
+
+    th = threading.Thread(target=serve, daemon=True)
+    th.start()
+    tr = TcpTransport("127.0.0.1", port, timeout=2.0)
+    client = sick.SickClient(tr, frame_id="usv/lidar")
+    replies = client.start()
+    assert [f"{r.kind} {r.name}" for r in replies][-2:] == ["sEA LMDscandata", "sEA InertialMeasurementUnit"]
+    msgs = list(client.messages(duration=10.0))
+    tr.close()
+    th.join(5)
+    srv.close()
+    assert seen[0] == "sMN SetAccessMode" and "sMN LMCstartmeas" in seen
+    scans = [m for m in msgs if isinstance(m, LidarScan)]
+    assert len(scans) == 43 and scans[0].frame_id == "usv/lidar"

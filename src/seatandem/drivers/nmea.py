@@ -416,4 +416,4 @@ class NmeaReader(StreamReader):
             raise
         if not has:
             self.stats.missing_checksum += 1
-        return decode_sentence(line, self.frame_id, self.day_epoch, require_checksum=False)
+        return _decode_fields(fields_, self.frame_id, self.day_epoch)

@@ -644,3 +644,58 @@ def sopas_command(text: bytes | str) -> bytes:
     if isinstance(text, str):
         text = text.encode("latin-1")
     return frame_cola_b(text)
+
+
+# --------------------------------------------------------------------------- client session
+_ANSWER = {"sMN": "sAN", "sWN": "sWA", "sRN": "sRA", "sEN": "sEA"}
+
+
+class SickClient:
+    """The host side of an MRS1000 on TCP port 2112 (CoLa B): start-up dialogue, then the stream.
+
+    ``transport`` has ``read(n)`` / ``write(b)`` (a :class:`stream.TcpTransport`). Each command
+    waits for its answer (sMN -> sAN, sWN -> sWA, sRN -> sRA, sEN -> sEA with the same name);
+    scans and IMU samples arriving meanwhile are kept for :meth:`messages`. A ``sFA`` answer
+    (the device's error telegram) raises ProtocolError.
+    """
+
+    def __init__(self, transport, frame_id: str = "lidar", timeout: float = 3.0) -> None:
+        from .stream import StreamReader
+
+        self.transport = transport
+        self.timeout = timeout
+        self.reader = StreamReader(transport, SickFramer(), lambda f: decode_frame(f, None, frame_id))
+        self.pending: list = []
+
+    def command(self, cmd: bytes) -> SopasReply:
+        import time as _time
+
+        from ..errors import TransportError
+
+        kind, _, rest = cmd.partition(b" ")
+        name = rest.split(b" ")[0].decode("latin-1")
+        want = _ANSWER.get(kind.decode("latin-1"))
+        if want is None:
+            raise ProtocolError(f"not a SOPAS command: {cmd[:20]!r}")
+        self.transport.write(frame_cola_b(cmd))
+        t_end = _time.monotonic() + self.timeout
+        while _time.monotonic() < t_end:
+            for m in self.reader.poll():
+                if isinstance(m, SopasReply) and m.kind == "sFA":
+                    raise ProtocolError(f"MRS1000 refused {cmd.decode('latin-1', 'replace')[:40]!r}: sFA {m.name}")
+                if isinstance(m, SopasReply) and m.kind == want and m.name == name:
+                    return m
+                if not isinstance(m, SopasReply):
+                    self.pending.append(m)
+        raise TransportError(f"MRS1000: no answer to {cmd.decode('latin-1', 'replace')[:40]!r} in {self.timeout} s")
+
+    def start(self, commands: tuple[bytes, ...] = STARTUP_COMMANDS) -> list[SopasReply]:
+        return [self.command(c) for c in commands]
+
+    def messages(self, duration: float | None = None):
+        """Scans and IMU samples (start() first); stops when the connection closes or `duration` ends."""
+        while self.pending:
+            yield self.pending.pop(0)
+        for m in self.reader.messages(duration):
+            if not isinstance(m, SopasReply):
+                yield m

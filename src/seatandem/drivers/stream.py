@@ -195,11 +195,12 @@ class StreamReader:
     """
 
     def __init__(self, transport: Any, framer: Framer, decode_frame: Callable[[bytes], list],
-                 chunk: int = 4096) -> None:
+                 chunk: int = 4096, stop_on_empty: bool = False) -> None:
         self.transport = transport
         self.framer = framer
         self.decode_frame = decode_frame
         self.chunk = chunk
+        self.stop_on_empty = stop_on_empty  # True for files: an empty read is the end
 
     @property
     def stats(self) -> FramerStats:
@@ -221,15 +222,16 @@ class StreamReader:
         return self.feed(data) if data else []
 
     def messages(self, duration: float | None = None) -> Iterator:
-        """Yield messages until `duration` seconds pass (forever if None) or the source ends."""
+        """Yield messages until `duration` seconds pass (forever if None), the transport closes
+        (TransportError) or, with ``stop_on_empty``, a read returns nothing (end of a file)."""
         t_end = None if duration is None else time.monotonic() + duration
         while t_end is None or time.monotonic() < t_end:
             try:
                 data = self.transport.read(self.chunk)
             except TransportError:
                 return
-            if not data and not hasattr(self.transport, "in_waiting") and not hasattr(self.transport, "sock"):
-                return  # a file at EOF
+            if not data and self.stop_on_empty:
+                return
             yield from self.feed(data)
 
 

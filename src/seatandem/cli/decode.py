@@ -8,7 +8,9 @@ replay  PROTOCOL FILE     a recording through the perception code offline (micro
                           JSON lines; ``--messages`` prints the timed decoded messages instead
 
 Output is produced only when the whole input was read and decoded (no partial output on an
-error); user mistakes exit 2 with one line on stderr.
+error); user mistakes exit 2 with one line on stderr. Protocols without time on the wire
+(seatrac, micron) decode with stamp 0; sick and mavlink carry the device clock, nmea the UTC
+time of day (plus the date when RMC gives one).
 """
 
 from __future__ import annotations

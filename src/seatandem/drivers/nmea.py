@@ -348,8 +348,14 @@ def _f(v: float, fmt: str) -> str:
 
 
 def encode(msg, talker: str = "GP", sentence: str | None = None) -> bytes:
-    """Encode GnssFix (GGA, or RMC with ``sentence="RMC"``), Heading (HDT, or THS), Attitude (PASHR)."""
+    """Encode GnssFix (GGA or RMC), Heading (HDT, or THS), Attitude (PASHR).
+
+    Without `sentence`, a GnssFix with a speed and no altitude (what RMC decodes to) is RMC,
+    otherwise GGA, so that decode -> encode keeps the sentence type.
+    """
     if isinstance(msg, GnssFix):
+        if sentence is None and not math.isfinite(msg.alt_m) and math.isfinite(msg.speed_mps):
+            sentence = "RMC"
         lat, ns = _fmt_lat(msg.lat_deg)
         lon, ew = _fmt_lon(msg.lon_deg)
         if sentence in (None, "GGA"):

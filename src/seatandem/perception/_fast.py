@@ -14,7 +14,7 @@ from numba import njit
 
 
 @njit(cache=True)
-def localize_kernel(pts, poses, per_point, merge_d, gap_tol, split_d, min_points):
+def localize_kernel(pts, poses, per_point, merge_d, gap_tol, split_d, min_points, split_angle, sx, sy):
     """pts (n, 2) FLU with NaN rows, poses (n, 3) or (1, 3); returns (north, east, extent, hits) per target."""
     n = pts.shape[0]
     ned = np.empty((n, 2))
@@ -42,7 +42,16 @@ def localize_kernel(pts, poses, per_point, merge_d, gap_tol, split_d, min_points
             elif split_d < np.inf:
                 dn = ned[q, 0] - ned[q - 1, 0]
                 de = ned[q, 1] - ned[q - 1, 1]
-                if dn * dn + de * de > split_d * split_d:
+                thr = split_d
+                if split_angle > 0:  # adaptive breakpoint (see detection.group_points)
+                    ax, ay = pts[idx[q - 1], 0] - sx, pts[idx[q - 1], 1] - sy
+                    bx, by = pts[idx[q], 0] - sx, pts[idx[q], 1] - sy
+                    dphi = abs(math.atan2(ax * by - ay * bx, ax * bx + ay * by))
+                    if dphi < split_angle:
+                        thr = math.sqrt(ax * ax + ay * ay) * math.sin(dphi) / math.sin(split_angle - dphi) + split_d
+                    else:
+                        thr = -1.0
+                if math.sqrt(dn * dn + de * de) > thr:
                     new = True
         if new:
             if g > 0:

@@ -43,7 +43,8 @@ class DetectionConfig:
     lidar_max_range_m: float = 64.0
     lidar_min_range_m: float = 0.2
     lidar_rssi_min: float = 0.0
-    lidar_split_distance_m: float = 1.0
+    lidar_split_distance_m: float = 0.1  # 3 sigma of the range noise (+ the adaptive term)
+    lidar_split_angle_deg: float = 10.0  # adaptive breakpoint lambda (Borges & Aldon 2004); 0: off
     lidar_min_points: int = 3
     lidar_obstacle_margin_m: float = 0.0
 
@@ -69,6 +70,8 @@ class DetectionConfig:
         for name in ("split_distance_m", "lidar_split_distance_m"):
             if not getattr(self, name) > 0:
                 raise bad(name, "must be > 0 (inf switches the split off)")
+        if not 0 <= self.lidar_split_angle_deg < 90:
+            raise bad("lidar_split_angle_deg", "must be in [0, 90) deg")
         if self.gap_tolerance < 0:
             raise bad("gap_tolerance", "must be >= 0")
         for name in ("min_points", "lidar_min_points", "confirm_k", "confirm_n"):
@@ -89,7 +92,7 @@ class DetectionConfig:
     def paper(cls) -> DetectionConfig:
         """The paper's algorithm only: no confirmation, no split, no point-count filter."""
         return cls(confirm=False, split_distance_m=math.inf, min_points=1,
-                   lidar_split_distance_m=math.inf, lidar_min_points=1)
+                   lidar_split_distance_m=math.inf, lidar_split_angle_deg=0.0, lidar_min_points=1)
 
     def with_(self, **changes) -> DetectionConfig:
         unknown = set(changes) - {f.name for f in fields(self)}

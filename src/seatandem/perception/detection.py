@@ -194,12 +194,18 @@ def _check_points_pose(points_xy: ArrayLike, pose: ArrayLike) -> tuple[NDArray, 
 
 
 def group_points(points_xy: ArrayLike, pose: ArrayLike, gap_tolerance: int = 0,
-                 split_distance_m: float = math.inf) -> Groups:
+                 split_distance_m: float = math.inf, split_angle: float = 0.0,
+                 sensor_xy: tuple[float, float] = (0.0, 0.0)) -> Groups:
     """Algorithm 2, lines 2-6: points to NED (Eqs 15-18) and groups of consecutive valid points.
 
     A row is valid when both coordinates are finite. Up to ``gap_tolerance`` NaN rows inside a
     group are tolerated (paper: 0). Beyond the paper, a group also ends where two consecutive
-    points are more than ``split_distance_m`` apart (inf: off).
+    points are more than ``split_distance_m`` apart (inf: off). With ``split_angle`` lambda > 0
+    [rad] the threshold adapts to the range (adaptive breakpoint detector, Borges & Aldon 2004):
+    d_max = r_prev sin(dphi) / sin(lambda - dphi) + split_distance_m, with r_prev the previous
+    point's range and dphi the angle between the two points, both seen from the vehicle; a
+    step of dphi >= lambda always splits. Range and angle are taken from ``sensor_xy``, the
+    sensor's position in the scan frame (its lever arm; x fwd, y left).
     """
     p, q = _check_points_pose(points_xy, pose)
     valid = ~np.isnan(p).any(axis=1)
@@ -210,10 +216,21 @@ def group_points(points_xy: ArrayLike, pose: ArrayLike, gap_tolerance: int = 0,
     brk = np.diff(idx) > gap_tolerance + 1
     if math.isfinite(split_distance_m):
         step = np.hypot(*np.diff(ned, axis=0).T)
-        brk |= step > split_distance_m
+        brk |= step > _split_threshold(p[idx] - np.asarray(sensor_xy, float), split_distance_m, split_angle)
     start = np.concatenate([[0], np.flatnonzero(brk) + 1])
     end = np.concatenate([start[1:] - 1, [idx.size - 1]])
     return Groups(ned, start, end)
+
+
+def _split_threshold(flu: NDArray, split_distance_m: float, split_angle: float) -> NDArray | float:
+    if split_angle <= 0 or flu.shape[0] < 2:
+        return split_distance_m
+    a, b = flu[:-1], flu[1:]
+    dphi = np.abs(np.arctan2(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0], a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1]))
+    r_prev = np.hypot(a[:, 0], a[:, 1])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        thr = r_prev * np.sin(dphi) / np.sin(split_angle - dphi) + split_distance_m
+    return np.where(dphi < split_angle, thr, -1.0)
 
 
 def _merge_labels(origins: NDArray, merge_distance_m: float) -> NDArray[np.int64]:
@@ -244,6 +261,7 @@ def _merge_labels(origins: NDArray, merge_distance_m: float) -> NDArray[np.int64
 
 def localize_targets(points_xy: ArrayLike, pose: ArrayLike, merge_distance_m: float, *,
                      gap_tolerance: int = 0, split_distance_m: float = math.inf, min_points: int = 1,
+                     split_angle: float = 0.0, sensor_xy: tuple[float, float] = (0.0, 0.0),
                      stamp: float = 0.0, frame_id: str = "ned", fast: bool = True) -> list[Target]:
     """Algorithm 2: target origins in NED from one scan.
 
@@ -253,32 +271,35 @@ def localize_targets(points_xy: ArrayLike, pose: ArrayLike, merge_distance_m: fl
     Each group's origin is the midpoint of its first and last point (Eq 17); origins closer than
     ``merge_distance_m`` are one target (line 12), at the hit-weighted mean of the origins.
     ``Target.extent_m`` is the largest distance of a group point from the target, ``hits`` the
-    number of points. Groups with fewer than ``min_points`` points are dropped (beyond the paper).
+    number of points. Groups with fewer than ``min_points`` points are dropped (beyond the paper);
+    ``split_distance_m``/``split_angle``: see `group_points`.
     ``fast`` runs the numba kernel (`_fast.localize_kernel`), else the numpy reference path.
     """
     if not fast:
         return _localize_numpy(points_xy, pose, merge_distance_m, gap_tolerance=gap_tolerance,
-                               split_distance_m=split_distance_m, min_points=min_points, stamp=stamp,
-                               frame_id=frame_id)
+                               split_distance_m=split_distance_m, min_points=min_points, split_angle=split_angle,
+                               sensor_xy=sensor_xy, stamp=stamp, frame_id=frame_id)
     if not (isinstance(merge_distance_m, (int, float)) and merge_distance_m > 0):
         raise InputError(f"localize_targets: merge_distance_m must be > 0, got {merge_distance_m!r}")
     p, q = _check_points_pose(points_xy, pose)
     from ._fast import localize_kernel
 
     out = localize_kernel(np.ascontiguousarray(p), np.ascontiguousarray(q.reshape(-1, 3)), q.ndim == 2,
-                          float(merge_distance_m), int(gap_tolerance), float(split_distance_m), int(min_points))
+                          float(merge_distance_m), int(gap_tolerance), float(split_distance_m), int(min_points),
+                          float(split_angle), float(sensor_xy[0]), float(sensor_xy[1]))
     st = float(stamp)
     return [Target(stamp=st, frame_id=frame_id, north=float(r[0]), east=float(r[1]), extent_m=float(r[2]),
                    hits=int(r[3]), confirmations=1) for r in out.tolist()]
 
 
 def _localize_numpy(points_xy: ArrayLike, pose: ArrayLike, merge_distance_m: float, *,
-                     gap_tolerance: int = 0, split_distance_m: float = math.inf, min_points: int = 1,
-                     stamp: float = 0.0, frame_id: str = "ned") -> list[Target]:
+                    gap_tolerance: int = 0, split_distance_m: float = math.inf, min_points: int = 1,
+                    split_angle: float = 0.0, sensor_xy: tuple[float, float] = (0.0, 0.0),
+                    stamp: float = 0.0, frame_id: str = "ned") -> list[Target]:
     """The numpy path of `localize_targets` (reference for the numba kernel)."""
     if not (isinstance(merge_distance_m, (int, float)) and merge_distance_m > 0):
         raise InputError(f"localize_targets: merge_distance_m must be > 0, got {merge_distance_m!r}")
-    grp = group_points(points_xy, pose, gap_tolerance, split_distance_m)
+    grp = group_points(points_xy, pose, gap_tolerance, split_distance_m, split_angle, sensor_xy)
     if len(grp) == 0:
         return []
     origins = grp.origins

@@ -8,9 +8,10 @@ received data to 2D by avoiding the z-axis"). The layers' 2-D points, each in sc
 separated by NaN rows, go through Algorithm 2 (`localize_targets`), so the origins of one object
 seen by several layers merge.
 
-Beyond the paper: groups split where consecutive points jump more than
-``lidar_split_distance_m`` and need ``lidar_min_points`` points (isolated rain/fog echoes in
-empty beams do not make targets), and `lidar_obstacles` returns a `messages.ObstacleList`
+Beyond the paper: groups split where consecutive points jump more than an adaptive
+breakpoint distance (``lidar_split_distance_m`` + a range-proportional term, angle
+``lidar_split_angle_deg``; Borges & Aldon 2004) and need ``lidar_min_points`` points, so rain and
+fog echoes in empty beams (random ranges from beam to beam) do not form targets; and `lidar_obstacles` returns a `messages.ObstacleList`
 with axis-aligned NED extents for the obstacle avoidance.
 """
 
@@ -103,6 +104,11 @@ def lidar_points_2d(scan: LidarScan, cfg: DetectionConfig | None = None,
     arm = frames.flu_to_frd(np.array([mx, my]))
     c, s = math.cos(-myaw), math.sin(-myaw)
     return np.stack([arm[0] + c * xy[:, 0] - s * xy[:, 1], arm[1] + s * xy[:, 0] + c * xy[:, 1]], -1)
+
+
+def _arm(mount: tuple[float, float, float]) -> tuple[float, float]:
+    """The sensor's lever arm in the vehicle's FLU frame (x fwd, y left) from (x, y, yaw) FRD."""
+    return (float(mount[0]), -float(mount[1]))
 
 
 @lru_cache(maxsize=64)
@@ -199,6 +205,7 @@ def lidar_targets(scans: list[LidarScan], poses: list, cfg: DetectionConfig | No
     st = float(stamp if stamp is not None else max(s.stamp for s in scans))
     return localize_targets(pts, ps, cfg.merge_distance_m, gap_tolerance=cfg.gap_tolerance,
                             split_distance_m=cfg.lidar_split_distance_m, min_points=cfg.lidar_min_points,
+                            split_angle=math.radians(cfg.lidar_split_angle_deg), sensor_xy=_arm(mount),
                             stamp=st)
 
 
@@ -215,7 +222,8 @@ def lidar_obstacles(scans: list[LidarScan], poses: list, cfg: DetectionConfig | 
     pts, ps = stack_layers(scans, poses, cfg, mount)
     if pts.shape[0] == 0:
         return ObstacleList(st, "ned", [])
-    grp = group_points(pts, ps, cfg.gap_tolerance, cfg.lidar_split_distance_m)
+    grp = group_points(pts, ps, cfg.gap_tolerance, cfg.lidar_split_distance_m, math.radians(cfg.lidar_split_angle_deg),
+                       _arm(mount))
     if len(grp) == 0:
         return ObstacleList(st, "ned", [])
     keep = grp.counts >= cfg.lidar_min_points

@@ -139,7 +139,7 @@ class SeatracUsbl:
     def __init__(self, params: SeatracParams | None = None) -> None:
         self.params = params or SeatracParams()
         self.next_ping = 0.0
-        self._pending: tuple[float, float] | None = None  # (t_ping, t_tx)
+        self._pending: tuple[float, float, float] | None = None  # (t_ping, t_tx, outbound range)
         self._queue: deque[tuple[UsblFix, bool]] = deque()
         self.last_outlier = False
         self.pings = 0
@@ -159,12 +159,12 @@ class SeatracUsbl:
                 self.next_ping = t + p.ping_period_s
             head, _ = p.head_pose(usv)
             r0 = float(np.linalg.norm(auv.position - head))
-            self._pending = (t_p, t_p + r0 / p.sound_speed_mps + p.turnaround_s)
+            self._pending = (t_p, t_p + r0 / p.sound_speed_mps + p.turnaround_s, r0)
             self.pings += 1
         if self._pending is not None and t + 1e-9 >= self._pending[1]:
-            t_p, _ = self._pending
+            t_p, t_tx, r0 = self._pending
             self._pending = None
-            fix = self._reply(t, t_p, usv, auv, rng)
+            fix = self._reply(t_tx, t_p, r0, usv, auv, rng)
             if fix is not None:
                 self._queue.append(fix)
             else:
@@ -175,7 +175,7 @@ class SeatracUsbl:
             return fix
         return None
 
-    def _reply(self, t_tx: float, t_p: float, usv, auv, rng: np.random.Generator):
+    def _reply(self, t_tx: float, t_p: float, r0: float, usv, auv, rng: np.random.Generator):
         p = self.params
         head, r_nh = p.head_pose(usv)
         vec_h = r_nh.T @ (auv.position - head)
@@ -191,8 +191,9 @@ class SeatracUsbl:
         if self._in_outage(t_p) or u_drop < p.dropout_prob or r_true > p.max_range_m:
             return None
         outlier = u_out < p.outlier_prob
-        # round trip -> device range with its VOS setting (t_a - t_p = 2 r / c + turnaround)
-        rng_m = p.vos_setting_mps * (t_a - t_p - p.turnaround_s) / 2.0
+        # round trip t_a - t_p = (r0 + r) / c + turnaround (outbound leg at the ping, return leg at the
+        # reply) -> the device's range with its VOS setting
+        rng_m = p.vos_setting_mps * (r0 + r_true) / p.sound_speed_mps / 2.0
         az = math.atan2(vec_h[1], vec_h[0])
         el = math.atan2(vec_h[2], math.hypot(vec_h[0], vec_h[1]))
         if outlier:

@@ -11,7 +11,6 @@ the same with 20 x more.
 from __future__ import annotations
 
 import math
-import struct
 import tracemalloc
 
 import numpy as np

@@ -10,7 +10,8 @@ Packet (all words little-endian)::
     1-4   hex length: 4 ASCII hex digits = the binary length below
     5-6   binary length u16 = packet length - 6 (from this field up to, not incl., the LF)
     7     source node (Tx)      8  destination node (Rx); the host is 255, the head 2
-    9     byte count = packet length - 11 (0 when it would exceed 255, long mtHeadData)
+    9     byte count = packet length - 11 (for a long mtHeadData over 255: 0 is sent, and
+          0 or the low byte is accepted)
     10    message type          11 sequence (0x80 = last/only packet)    12 the sonar's node
           (the destination of a host command, the source of a head reply)
     13..  message body          last: LF (0x0A)
@@ -113,9 +114,8 @@ def unpack(pkt: bytes) -> tuple[MicronHeader, int, bytes]:
         raise ProtocolError(f"SeaNet hex length {hexlen} != binary length {binlen}")
     if binlen + 6 != n:
         raise ProtocolError(f"SeaNet packet is {n} bytes, its length says {binlen + 6}")
-    want = n - 11 if n - 11 <= 255 else 0
-    if count != want:
-        raise ProtocolError(f"SeaNet byte count {count} != {want}")
+    if count != n - 11 and not (n - 11 > 255 and count in (0, (n - 11) & 0xFF)):
+        raise ProtocolError(f"SeaNet byte count {count} != {n - 11}")
     if pkt[-1] != 0x0A:
         raise ProtocolError("SeaNet packet does not end with LF")
     if node != (dst if src == HOST_NODE else src):
@@ -272,12 +272,11 @@ class HeadDataInfo:
 def decode_head_data(body: bytes, stamp: float, frame_id: str, bearing_offset: int = 0) -> SonarBeam:
     if len(body) < _HD_FMT.size:
         raise ProtocolError(f"mtHeadData body of {len(body)} bytes is shorter than its {_HD_FMT.size}-byte header")
-    (total, _dev, status, sweep, hd_ctrl, rng, _txn, gain, _slope, ad_span, ad_low, _hoff, adi, llim, rlim, step,
+    (_total, _dev, _status, _sweep, hd_ctrl, rng, _txn, _gain, _slope, _ad_span, _ad_low, _hoff, _adi, _llim, _rlim, _step,
      bearing, dbytes) = _HD_FMT.unpack_from(body, 0)
     if dbytes > MAX_BINS or len(body) != _HD_FMT.size + dbytes:
         raise ProtocolError(f"mtHeadData says {dbytes} data bytes, carries {len(body) - _HD_FMT.size}")
-    if total != len(body) - 2:
-        raise ProtocolError(f"mtHeadData total byte count {total} != {len(body) - 2}")
+    # `total` (13-14) is informational: the data-bytes count and the packet length are what we check
     if bearing >= GRAD16_PER_TURN:
         raise ProtocolError(f"bearing {bearing} >= 6400")
     data = np.frombuffer(body, dtype=np.uint8, count=dbytes, offset=_HD_FMT.size)

@@ -157,3 +157,53 @@ def test_stream_resynchronises_and_serial_loopback():
     port.close()
     assert [type(m).__name__ for m in got] == [type(m).__name__ for m in st.decode(b"".join(lines * 5 + [lines[0]]))]
     assert reader.stats.garbage_bytes > 0 and reader.stats.bad_length >= 1
+
+
+class _FakeBeacon:
+    """Answers like an X150: PING_SEND -> status + PING_RESP (or PING_ERROR for beacon 9);
+    DAT_SEND -> status, and keeps the datagram."""
+
+    def __init__(self, fix: AcoFix) -> None:
+        self.fix = fix
+        self.out = bytearray()
+        self.framer = st.SeatracFramer()
+        self.datagrams: list[bytes] = []
+
+    def write(self, data: bytes) -> int:
+        for line in self.framer.feed(data):
+            (cmd,) = st.decode_line(line)
+            if isinstance(cmd, SeatracPingSend):
+                self.out += b"junk" + st.encode(SeatracSendStatus(0.0, "u", st.CID_PING_SEND, st.CST_OK, cmd.dest_id))
+                if cmd.dest_id == 9:
+                    self.out += st.encode(SeatracPingError(0.0, "u", st.CST_XCVR_RESP_TIMEOUT, 9))
+                else:
+                    self.out += st.encode(SeatracFixMessage(0.0, "u", st.CID_PING_RESP, self.fix))
+            elif isinstance(cmd, SeatracDatSend):
+                self.datagrams.append(cmd.data)
+                self.out += st.encode(SeatracSendStatus(0.0, "u", st.CID_DAT_SEND, st.CST_OK, cmd.dest_id))
+        return len(data)
+
+    def read(self, n: int) -> bytes:
+        chunk = bytes(self.out[:7])  # trickle: answers arrive in pieces
+        del self.out[:7]
+        return chunk
+
+
+def test_link_ping_and_target_datagram():
+    from seatandem.messages import Target
+
+    beacon = _FakeBeacon(_fix("rup"))
+    link = st.SeatracLink(beacon, frame_id="usv/usbl")
+    fix = link.ping(15)
+    assert isinstance(fix, UsblFix) and fix.range_m == pytest.approx(18.4) and fix.frame_id == "usv/usbl"
+    assert link.ping(9) is None
+    target = Target(1234.5, "ned", 101.25, -37.5, lat_deg=60.1234567, lon_deg=24.7654321, target_id=3)
+    link.send_target(target, 2)
+    (data,) = beacon.datagrams
+    assert len(data) <= st.MAX_DAT
+    back = st.unpack_target(data)
+    assert (back.north, back.east, back.target_id, back.stamp) == (101.25, -37.5, 3, 1234.5)
+    assert back.lat_deg == pytest.approx(60.1234567, abs=1e-7) and back.lon_deg == pytest.approx(24.7654321, abs=1e-7)
+    assert math.isnan(st.unpack_target(st.pack_target(Target(0.0, "ned", 1.0, 2.0))).lat_deg)
+    with pytest.raises(ProtocolError):
+        st.unpack_target(b"T\x02" + bytes(26))

@@ -392,3 +392,82 @@ def to_gnc(msg, frame_id: str = "usbl") -> list:
             out.append(Depth(msg.stamp, frame_id, msg.depth_m))
         return out
     return []
+
+
+# --------------------------------------------------------------------------- /target over DAT
+_TARGET = struct.Struct("<cBHdiiii")  # 28 bytes <= the 31-byte DAT payload
+
+
+def pack_target(t) -> bytes:
+    """A messages.Target as a DAT payload (this project's layout, 28 bytes, little-endian):
+    'T', version 1, u16 target id, f64 stamp [s], i32 north/east [mm], i32 lat/lon [1e-7 deg]
+    (0x7FFFFFFF when unknown). For /target to a surfaced AUV without a tether."""
+    def e7(v: float) -> int:
+        return 0x7FFFFFFF if not math.isfinite(v) else int(round(v * 1e7))
+
+    try:
+        return _TARGET.pack(b"T", 1, t.target_id & 0xFFFF, float(t.stamp), int(round(t.north * 1000)),
+                            int(round(t.east * 1000)), e7(t.lat_deg), e7(t.lon_deg))
+    except struct.error as exc:
+        raise ProtocolError(f"target does not fit the DAT layout: {exc}") from exc
+
+
+def unpack_target(data: bytes, frame_id: str = "ned"):
+    """The inverse of :func:`pack_target` -> messages.Target."""
+    from ..messages import Target
+
+    if len(data) != _TARGET.size or data[:2] != b"T\x01":
+        raise ProtocolError("not a /target DAT payload (28 bytes starting 'T', version 1)")
+    _, _, tid, stamp, n_mm, e_mm, lat, lon = _TARGET.unpack(data)
+    if not math.isfinite(stamp):
+        raise ProtocolError("/target stamp is not finite")
+    return Target(stamp=stamp, frame_id=frame_id, north=n_mm / 1000.0, east=e_mm / 1000.0,
+                  lat_deg=math.nan if lat == 0x7FFFFFFF else lat / 1e7,
+                  lon_deg=math.nan if lon == 0x7FFFFFFF else lon / 1e7, target_id=tid)
+
+
+class SeatracLink:
+    """Host side of a SeaTrac beacon on a serial transport (``read``/``write``): ping a beacon
+    for a USBL fix, send and receive DAT datagrams. No threads: each call reads until its answer."""
+
+    def __init__(self, transport, frame_id: str = "usbl", clock=None, timeout: float = 3.0) -> None:
+        import time as _time
+
+        from .stream import StreamReader
+
+        self.transport = transport
+        self.frame_id = frame_id
+        self.clock = clock or _time.monotonic
+        self.timeout = timeout
+        self.reader = StreamReader(transport, SeatracFramer(), lambda ln: decode_line(ln, self.clock(), frame_id))
+        self.received: list = []  # messages that arrived while waiting for something else
+
+    def _wait(self, pred):
+        from ..errors import TransportError
+
+        t_end = self.clock() + self.timeout
+        while self.clock() < t_end:
+            for m in self.reader.poll():
+                if pred(m):
+                    return m
+                self.received.append(m)
+        raise TransportError(f"SeaTrac: no answer within {self.timeout} s")
+
+    def ping(self, dest_id: int, msg_type: int = MSG_REQU) -> UsblFix | None:
+        """CID_PING_SEND; the PING_RESP fix as a UsblFix, or None on PING_ERROR (e.g. timeout)."""
+        self.transport.write(encode(SeatracPingSend(0.0, self.frame_id, dest_id, msg_type)))
+        ack = self._wait(lambda m: isinstance(m, SeatracSendStatus) and m.cid == CID_PING_SEND)
+        if ack.status != CST_OK:
+            raise ProtocolError(f"CID_PING_SEND refused with status {ack.status:#04x}")
+        m = self._wait(lambda m: isinstance(m, SeatracPingError)
+                       or (isinstance(m, SeatracFixMessage) and m.cid == CID_PING_RESP))
+        if isinstance(m, SeatracPingError):
+            return None
+        return acofix_to_usbl_fix(m.fix, m.stamp, self.frame_id)
+
+    def send_target(self, target, dest_id: int, msg_type: int = MSG_OWAY) -> None:
+        """Send a /target as a DAT datagram (:func:`pack_target`)."""
+        self.transport.write(encode(SeatracDatSend(0.0, self.frame_id, dest_id, pack_target(target), msg_type)))
+        ack = self._wait(lambda m: isinstance(m, SeatracSendStatus) and m.cid == CID_DAT_SEND)
+        if ack.status != CST_OK:
+            raise ProtocolError(f"CID_DAT_SEND refused with status {ack.status:#04x}")

@@ -20,11 +20,17 @@ for a constant irrotational current) with the BlueROV2 parameters of PAPER_NOTES
 - D(nu_r) = -diag(X_u, ..., N_r) - diag(X_|u|u |u|, ..., N_|r|r |r|): every derivative <= 0
   (Fossen's sign; a zero-input run never gains kinetic energy, tested).
 - g(eta) (Eq 4.6) with weight W = m g at the CG and buoyancy B at r_b: the real BlueROV2 is
-  trimmed slightly positive (it surfaces when the thrusters stop). Our defaults: B - W = +2 N
-  (about 0.2 kgf) and the CB 2 cm above the CG (estimates, not from the cited papers).
-- Thrusters: six T200s (`thrusters.T200Params`) at the PAPER_NOTES positions and directions;
-  tau = B f with B the 6 x 6 allocation matrix (columns [d_i; r_i x d_i]); rank 5: pitch
-  is not actuated (the vertical thrusters sit at x = 0).
+  trimmed slightly positive (it surfaces when the thrusters stop). Our estimates (the cited
+  papers give no CG/CB for the standard frame): B - W = +2 N (about 0.2 kgf), the CG 6 cm
+  below the frame centre (ballast and battery at the bottom) and the CB 2 cm above it (foam
+  on top), i.e. BG = 8 cm. Why: the thrust positions of PAPER_NOTES are from the frame centre;
+  with the CG there, forward thrust 8.5 cm below the CG plus the Munk moment of the added
+  masses, (m_33 - m_11) u w, pitch the model over above ~0.4 m/s, which a BlueROV2 does not
+  do. With these values the passive pitch at the default survey speed (0.44 m/s) is ~1 deg.
+- Thrusters: six T200s (`thrusters.T200Params`) at the PAPER_NOTES positions and directions
+  (measured from the frame centre, moved to the CG here); tau = B f with B the 6 x 6
+  allocation matrix (columns [d_i; r_i x d_i]); rank 5: pitch is not actuated (the vertical
+  thrusters sit at x = 0).
 - Inputs arrive as ArduSub's RC channels in MANUAL mode (`ardusub_mix`), exactly as the paper's
   autopilot sends /rc_channel3 (heave), /rc_channel4 (yaw), /rc_channel5 (surge).
 
@@ -58,7 +64,7 @@ STATE_NAMES = ("north", "east", "down", "phi", "theta", "psi", "u", "v", "w", "p
 GRAVITY = 9.81  # m/s^2
 
 _S2 = math.sqrt(0.5)
-#: Thruster positions, body FRD [m] from the CG (PAPER_NOTES "AUV"; von Benzon et al. 2022):
+#: Thruster positions, body FRD [m] from the frame centre (PAPER_NOTES "AUV"; von Benzon et al. 2022):
 #: T1 front-right, T2 front-left, T3 rear-right, T4 rear-left (horizontal, 45 deg), T5 right
 #: and T6 left vertical; numbering and signs as ArduSub's "vectored" frame (AP_Motors6DOF).
 THRUSTER_POSITIONS = ((0.156, 0.111, 0.085), (0.156, -0.111, 0.085), (-0.156, 0.111, 0.085),
@@ -430,13 +436,12 @@ def ardusub_mix(ch3_us: ArrayLike, ch4_us: ArrayLike, ch5_us: ArrayLike, ch6_us:
     return out.T.reshape(shape + (6,))
 
 
-def hover_ch3_us(params: AuvParams, fv_coupling: float = 1.0) -> float:
+def hover_ch3_us(params: AuvParams) -> float:
     """The ch3 PWM [us] at which the two vertical thrusters cancel the net buoyancy (B - W) when level.
 
     T5 and T6 push along +z (down) for PWM > 1500 and ArduSub gives them the throttle factor -1,
     so ch3 = 1500 - (pwm(F) - 1500) with F = (B - W) / 2 per thruster.
     """
-    del fv_coupling
     pwm = params.t200.pwm_for_thrust(0.5 * params.net_buoyancy_n)
     return RC_NEUTRAL_US - (pwm - RC_NEUTRAL_US)
 

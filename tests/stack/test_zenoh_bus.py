@@ -297,3 +297,16 @@ def test_routes_validate():
     with pytest.raises(ConfigError):
         ZenohBus("usv", (Route("/t", "auv"), Route("/t", "auv")), settings=loopback_mesh(["usv"])["usv"])
     assert RELIABLE.block and not SENSOR.block
+
+
+def test_a_reply_published_from_a_callback_is_sent(pair):
+    """A node that answers a remote /target with /target_ack inside its callback (regression)."""
+    usv, auv, _ = pair
+    acks = []
+    usv.subscribe("/target", m.Target, lambda t, x: usv.publish("/target_ack", m.TargetAck(x.stamp + 0.1, "",
+                                                                                            x.target_id, x.stamp)))
+    auv.subscribe("/target_ack", m.TargetAck, lambda t, x: acks.append(x))
+    auv.publish("/target", target(100.0, tid=7))
+    assert wait_until(lambda: acks, poll=(usv, auv))
+    assert acks[0].target_id == 7 and acks[0].target_stamp == pytest.approx(100.0)
+    assert usv.stats()["/target"]["sent"] == 0  # the remote /target was not echoed back

@@ -272,7 +272,7 @@ class ZenohBus:
             local = LocalBus(participant)
         self.local = local
         self._types: dict[str, type] = {}
-        self._forwarding_in = False
+        self._forwarding_in: tuple[str, Any] | None = None
         self._zsubs: dict[str, list] = {}
         self._pubs: dict[tuple[str, str], Any] = {}
         self._pub_state: dict[tuple[str, str], list] = {}  # -> [gid, seq]
@@ -396,8 +396,9 @@ class ZenohBus:
 
     def _export(self, topic: str, msg: Any) -> None:
         """Local-bus subscriber of every routed topic: encode and hand to a worker."""
-        if self._forwarding_in or self._closed:  # a remote copy is not sent back out
-            return
+        fwd = self._forwarding_in
+        if self._closed or (fwd is not None and fwd[0] == topic and fwd[1] is msg):
+            return  # a remote copy is not sent back out
         route = self._exports[topic]
         try:
             ros_type, payload = self._codec.encode(msg, topic)
@@ -571,14 +572,14 @@ class ZenohBus:
     def _deliver(self, topic: str, msg: Any) -> None:
         """Publish a remote message on the local bus; a subscriber that raises is counted, not fatal."""
         self._count(topic, "delivered")
-        self._forwarding_in = True
+        self._forwarding_in = (topic, msg)
         try:
             self.local.publish(topic, msg)
         except Exception:
             self._count(topic, "callback_errors")
             log.exception("%s: a subscriber of %s raised on a remote message", self.participant, topic)
         finally:
-            self._forwarding_in = False
+            self._forwarding_in = None
 
     # ------------------------------------------------------------------ close
     def flush(self, timeout: float = 2.0) -> bool:

@@ -93,3 +93,21 @@ def test_config_validation_names_the_field():
         CanField(0, 3)
     with pytest.raises(ConfigError, match="quantity"):
         FeedbackFrame(0x100, "speed", CanField(0))
+
+
+def test_socketcan_bytes_interface_round_trip():
+    from seatandem.drivers import can_waterjet as cw
+    from seatandem.drivers.messages import WaterjetFeedback
+    from seatandem.errors import ProtocolError
+
+    frame = cw.encode(JoystickCommand(0.0, "usv", joy_u=650, joy_r=-300))
+    assert len(frame) == 16 and int.from_bytes(frame[:4], "little") == 0x18FF2010 | cw.CAN_EFF_FLAG
+    (cmd,) = cw.decode(frame)
+    assert (cmd.joy_u, cmd.joy_r) == (650, -300)
+    fb = cw.encode(WaterjetFeedback(0.0, "w", 0, engine_rpm=1500.0, nozzle=4000.0))
+    got = cw.decode(fb)
+    assert [m.engine_rpm for m in got if m.engine_rpm == m.engine_rpm] == [1500.0]
+    assert [m.nozzle for m in got if m.nozzle == m.nozzle] == [4000.0]
+    for bad in (frame[:15], frame[:4] + b"\x09" + frame[5:], (0x40000123).to_bytes(4, "little") + frame[4:]):
+        with pytest.raises(ProtocolError):
+            cw.decode(bad)

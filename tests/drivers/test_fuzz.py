@@ -249,3 +249,28 @@ def test_huge_length_fields_do_not_allocate(name, data):
     finally:
         tracemalloc.stop()
     assert peak < 512 * 1024
+
+
+@pytest.mark.timeout(120)
+def test_fuzz_can_waterjet_frames():
+    """The waterjet CAN bytes interface (SocketCAN frames): 10 000 random and mutated frames."""
+    from seatandem.drivers import can_waterjet as cw
+    from seatandem.drivers.messages import WaterjetFeedback
+    from seatandem.messages import JoystickCommand
+
+    corpus = [cw.encode(JoystickCommand(0.0, "u", 500, -200)), cw.encode(WaterjetFeedback(0.0, "w", 0, 1200.0, 300.0))]
+    n = [0]
+
+    @settings(max_examples=FUZZ_EXAMPLES, **_SETTINGS)
+    @given(seed=hst.integers(0, 2**32 - 1), blob=hst.binary(max_size=64))
+    def run(seed, blob):
+        rng = np.random.default_rng(seed)
+        frames = [blob] + [_mutate(rng, corpus[int(rng.integers(0, 2))]) for _ in range(FRAMES_PER_EXAMPLE // 2 - 1)]
+        frames += [rng.integers(0, 256, 16 * int(rng.integers(1, 4))).astype(np.uint8).tobytes()
+                   for _ in range(FRAMES_PER_EXAMPLE // 2)]
+        for f in frames:
+            _check("can", cw.decode, f)
+        n[0] += len(frames)
+
+    run()
+    assert n[0] >= 10_000

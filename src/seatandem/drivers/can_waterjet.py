@@ -220,3 +220,78 @@ class WaterjetCan:
             out.extend(self.decode(msg))
             msg = self.bus.recv(0.0)
         return out
+
+
+# --------------------------------------------------------------------------- bytes interface
+# Linux SocketCAN ``struct can_frame`` (linux/can.h): u32 can_id (bit 31 EFF, 30 RTR, 29 ERR),
+# u8 len, 3 pad bytes, 8 data bytes, little-endian on x86/ARM: 16 bytes per frame. This is what a
+# raw CAN socket reads and writes, and what `decode`/`encode` speak.
+CAN_EFF_FLAG = 0x80000000
+CAN_RTR_FLAG = 0x40000000
+CAN_ERR_FLAG = 0x20000000
+CAN_FRAME_SIZE = 16
+
+
+def pack_can_frame(can_id: int, extended: bool, data: bytes) -> bytes:
+    if len(data) > 8:
+        raise ProtocolError(f"classic CAN carries at most 8 bytes, got {len(data)}")
+    if not 0 <= can_id <= (0x1FFFFFFF if extended else 0x7FF):
+        raise ProtocolError(f"CAN id {can_id:#x} does not fit")
+    return (((can_id | CAN_EFF_FLAG) if extended else can_id).to_bytes(4, "little") + bytes([len(data)])
+            + b"\x00\x00\x00" + bytes(data).ljust(8, b"\x00"))
+
+
+def unpack_can_frames(data: bytes):
+    """16-byte SocketCAN frames -> can.Message objects (RTR/error frames rejected)."""
+    import can
+
+    data = bytes(data)
+    if len(data) % CAN_FRAME_SIZE:
+        raise ProtocolError(f"{len(data)} bytes is not a whole number of 16-byte SocketCAN frames")
+    out = []
+    for i in range(0, len(data), CAN_FRAME_SIZE):
+        raw_id = int.from_bytes(data[i : i + 4], "little")
+        n = data[i + 4]
+        if n > 8:
+            raise ProtocolError(f"CAN frame length {n} > 8")
+        if raw_id & (CAN_RTR_FLAG | CAN_ERR_FLAG):
+            raise ProtocolError("RTR and error frames carry no waterjet data")
+        ext = bool(raw_id & CAN_EFF_FLAG)
+        can_id = raw_id & (0x1FFFFFFF if ext else 0x7FF)
+        if not ext and raw_id & 0x1FFFF800:
+            raise ProtocolError(f"standard CAN id {raw_id:#x} has bits above 11")
+        out.append(can.Message(arbitration_id=can_id, is_extended_id=ext, data=data[i + 8 : i + 8 + n]))
+    return out
+
+
+def decode(data: bytes, config: WaterjetCanConfig | None = None, frame_id: str = "usv/waterjet") -> list:
+    """SocketCAN frames -> JoystickCommand (the command frame) / WaterjetFeedback. Raises only ProtocolError."""
+    wj = WaterjetCan(None, config, frame_id)
+    out: list = []
+    for msg in unpack_can_frames(data):
+        c = wj.config
+        if msg.arbitration_id == c.command_id and msg.is_extended_id == c.extended_id:
+            if len(msg.data) < c.dlc:
+                raise ProtocolError(f"waterjet command frame of {len(msg.data)} bytes, configured dlc {c.dlc}")
+            out.append(wj.decode_command(msg))
+        else:
+            out.extend(wj.decode(msg))
+    return out
+
+
+def encode(msg, config: WaterjetCanConfig | None = None) -> bytes:
+    """JoystickCommand -> the command frame; WaterjetFeedback -> its configured feedback frame(s)."""
+    wj = WaterjetCan(None, config)
+    if isinstance(msg, JoystickCommand):
+        m = wj.encode(msg)
+        return pack_can_frame(m.arbitration_id, m.is_extended_id, bytes(m.data))
+    if isinstance(msg, WaterjetFeedback):
+        out = b""
+        for fb in wj.config.feedback:
+            v = msg.engine_rpm if fb.quantity == "rpm" else msg.nozzle
+            if fb.unit == msg.unit and math.isfinite(v):
+                data = bytearray(8)
+                fb.value.pack_into(data, v)
+                out += pack_can_frame(fb.can_id, fb.extended_id, bytes(data))
+        return out
+    raise ProtocolError(f"the waterjet CAN driver cannot encode {type(msg).__name__}")

@@ -149,6 +149,7 @@ def split_sentence(line: str | bytes, require_checksum: bool = True, _xor=None) 
 
 
 _HEXCHARS = frozenset("0123456789ABCDEFabcdef")
+_HEXVAL = {a + b: int(a + b, 16) for a in "0123456789ABCDEFabcdef" for b in "0123456789ABCDEFabcdef"}
 
 
 def _need(f: list[str], n: int, kind: str) -> None:
@@ -262,7 +263,7 @@ def decode(data: bytes | str, frame_id: str = "gnss", day_epoch: float = 0.0,
         px = np.bitwise_xor.accumulate(np.frombuffer(raw, dtype=np.uint8)).tobytes()
         out: list = []
         pos = 0
-        hexc = _HEXCHARS
+        hexval = _HEXVAL
         handlers = HANDLERS
         for line in text.split("\n"):
             start = pos
@@ -280,10 +281,11 @@ def decode(data: bytes | str, frame_id: str = "gnss", day_epoch: float = 0.0,
                     body = line[1:]
                 else:
                     cs = line[star + 1 :]
-                    if len(cs) != 2 or cs[0] not in hexc or cs[1] not in hexc:
+                    sent = hexval.get(cs)
+                    if sent is None:
                         raise ProtocolError(f"bad checksum field {cs[:8]!r}")
                     calc = px[start + star - 1] ^ px[start] if star > 1 else 0
-                    if int(cs, 16) != calc:
+                    if sent != calc:
                         raise ProtocolError(f"NMEA checksum mismatch: sent {cs}, computed {calc:02X}")
                     body = line[1:star]
                 c = body.find(",")

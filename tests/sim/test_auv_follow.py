@@ -143,3 +143,16 @@ def test_bad_arguments():
 def test_time_out_is_reported_not_reached():
     res = run_auv_follow(seed=0, t_max=20.0)
     assert not res.reached and res.time_s == pytest.approx(20.0)
+
+
+@pytest.mark.slow
+def test_sweep_200_seeds_with_usbl_noise_and_current():
+    """Long sweep: 200 random poses, 0.5 m USBL noise at 1 Hz, 0.15 m/s current toward the south."""
+    fails, depth_bad = [], []
+    for seed in range(200):
+        res = run_auv_follow(seed=seed, current=Current(0.15, 180.0), usbl_sigma_m=0.5)
+        if not res.reached:
+            fails.append(seed)
+        elif np.any(np.abs(res.down[_settled(res)] - PAPER_DEPTH_M) > 0.1):
+            depth_bad.append(seed)
+    assert fails == [] and depth_bad == [], f"not reached: {fails}; depth outside +-0.1 m: {depth_bad}"

@@ -266,3 +266,11 @@ def test_rc_directions_in_motion():
     for _ in range(20):
         sim.step_rc(1500, 1600, 1500)
     assert sim.state[11] > 0 and sim.state[5] > 0
+
+
+def test_benchmarks_run():
+    """`seatandem bench -k auv*` keeps working (the figure itself is measured by the bench, not here)."""
+    from seatandem.bench.auv import bench_auv_batch, bench_auv_step
+
+    assert math.isfinite(bench_auv_step(True)) and bench_auv_step(True) > 0
+    assert math.isfinite(bench_auv_batch(True)) and bench_auv_batch(True) > 0

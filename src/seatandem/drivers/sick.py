@@ -11,7 +11,7 @@ Framing
 LMDscandata payload (after ``"sSN LMDscandata "``), all big-endian in CoLa B:
   u16 version, u16 device number, u32 serial, u8 u8 device status, u16 telegram counter,
   u16 scan counter, u32 time since start-up [us], u32 time of transmission [us],
-  u16 inputs, u16 outputs, i16 *layer angle* [1/100 deg] (the "reserved" word; MRS1000),
+  2 x u8 inputs, 2 x u8 outputs, i16 *layer angle* [1/100 deg] (the "reserved" word; MRS1000),
   u32 scan frequency [1/100 Hz], u32 measurement frequency [100 Hz],
   u16 n encoders (+ n x (u32 position, u16 speed)),
   u16 n 16-bit channels, each: 5 chars content ("DIST1".."DIST3", "RSSI1"..), f32 scale,
@@ -343,23 +343,25 @@ class ScanHeader:
     measurement_frequency_hhz: int = 0
 
 
-_HEAD = struct.Struct(">HHIBBHHIIHHhIIH")
+_HEAD = struct.Struct(">HHIBBHHIIBBBBhIIH")  # status, inputs and outputs: 2 x u8 each (2 CoLa A tokens)
 _CHAN = struct.Struct(">5sffiHH")
+_TIME = struct.Struct(">HBBBBBI")
 
 
 def _parse_scan(r, stamp: float | None, frame_id: str) -> LidarScan:
     h = ScanHeader()
     (h.version, h.device_number, h.serial_number, st_hi, st_lo, h.telegram_counter, h.scan_counter,
-     h.time_since_startup_us, h.time_of_transmission_us, h.inputs, h.outputs, h.layer_cdeg,
+     h.time_since_startup_us, h.time_of_transmission_us, in_hi, in_lo, out_hi, out_lo, h.layer_cdeg,
      h.scan_frequency_chz, h.measurement_frequency_hhz, n_enc) = r.unpack(_HEAD)
     h.device_status = (st_hi << 8) | st_lo
+    h.inputs, h.outputs = (in_hi << 8) | in_lo, (out_hi << 8) | out_lo
     if n_enc > MAX_ENCODERS:
         raise ProtocolError(f"{n_enc} encoders exceeds {MAX_ENCODERS}")
     for _ in range(n_enc):
         r.u32()
         r.u16()
-    dist: dict[int, np.ndarray] = {}
-    rssi: dict[int, np.ndarray] = {}
+    dist: dict[int, tuple] = {}  # echo -> (raw view, scale, offset); converted together below
+    rssi: dict[int, tuple] = {}
     geometry: tuple[int, int, int] | None = None
     for itemsize in (2, 1):
         n_ch = r.u16()
@@ -380,21 +382,7 @@ def _parse_scan(r, stamp: float | None, frame_id: str) -> LidarScan:
             kind, idx = name[:4], name[4:]
             if kind not in ("DIST", "RSSI") or idx not in ("1", "2", "3", "4", "5"):
                 continue  # ANGL, other content types: not used
-            if kind == "DIST":
-                values = raw.astype(np.float64)
-                missing = values == 0.0
-                values *= scale * 1e-3  # mm -> m
-                if offset != 0.0:
-                    values += offset * 1e-3
-                values[missing] = np.nan
-                dist[int(idx)] = values
-            else:
-                values = raw.astype(np.float64)
-                if scale != 1.0:
-                    values *= scale
-                if offset != 0.0:
-                    values += offset
-                rssi[int(idx)] = values
+            (dist if kind == "DIST" else rssi)[int(idx)] = (raw, scale, offset)
     stamp_dev = h.time_since_startup_us * 1e-6
     # optional tail blocks: position, name, comment, time, event
     try:
@@ -404,7 +392,7 @@ def _parse_scan(r, stamp: float | None, frame_id: str) -> LidarScan:
             if r.u16():  # comment
                 r.text(r.u8())
             if r.u16():  # time
-                y, mo, d, hh, mi, ss, us = r.u16(), r.u8(), r.u8(), r.u8(), r.u8(), r.u8(), r.u32()
+                y, mo, d, hh, mi, ss, us = r.unpack(_TIME)
                 if 1 <= mo <= 12 and 1 <= d <= 31 and hh < 24 and mi < 60 and ss < 61 and us < 1_000_000:
                     stamp_dev = calendar.timegm((y, mo, d, hh, mi, ss, 0, 0, 0)) + us * 1e-6
     except ProtocolError:
@@ -413,12 +401,28 @@ def _parse_scan(r, stamp: float | None, frame_id: str) -> LidarScan:
         raise ProtocolError("LMDscandata without a DIST channel")
     start, step, n = geometry
     echoes = sorted(dist)
-    ranges = np.empty((len(echoes), n))
-    rs = np.full((len(echoes), n), np.nan)
-    for row, k in enumerate(echoes):
-        ranges[row] = dist[k]
-        if k in rssi:
-            rs[row] = rssi[k]
+    k = len(echoes)
+    ranges = np.empty((k, n))
+    for row, e in enumerate(echoes):
+        ranges[row] = dist[e][0]  # big-endian u16/u8 -> float64 in one copy
+    missing = ranges == 0.0  # DIST 0: no echo
+    scales = [dist[e][1] for e in echoes]
+    offsets = [dist[e][2] for e in echoes]
+    if all(v == scales[0] for v in scales) and not any(offsets):
+        ranges *= scales[0] * 1e-3  # mm -> m
+    else:
+        ranges *= np.array(scales)[:, None] * 1e-3
+        ranges += np.array(offsets)[:, None] * 1e-3
+    ranges[missing] = np.nan
+    rs = np.empty((k, n))
+    for row, e in enumerate(echoes):
+        if e not in rssi:
+            rs[row] = np.nan
+        else:
+            raw, scale, offset = rssi[e]
+            rs[row] = raw
+            if scale != 1.0 or offset != 0.0:
+                rs[row] = rs[row] * scale + offset
     scan = LidarScan(
         stamp=float(stamp if stamp is not None else stamp_dev),
         frame_id=frame_id,
@@ -605,7 +609,7 @@ def binary_to_cola_a(payload: bytes) -> bytes:
         p += struct.calcsize(fmt)
         return v
 
-    for fmt in (">H", ">H", ">I", ">B", ">B", ">H", ">H", ">I", ">I", ">H", ">H", ">H", ">I", ">I"):
+    for fmt in (">H", ">H", ">I", ">B", ">B", ">H", ">H", ">I", ">I", ">B", ">B", ">B", ">B", ">H", ">I", ">I"):
         toks.append(f"{take(fmt):X}")
     n_enc = take(">H")
     toks.append(f"{n_enc:X}")

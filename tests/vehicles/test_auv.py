@@ -84,6 +84,11 @@ def test_t200_curve_dead_band_and_end_points():
     assert (t.thrust(1537.0) - t.thrust(1536.0)) == pytest.approx(0.58 * 36 / 364, rel=0.01)
     for thrust in (-25.0, -3.0, -0.2, 0.2, 1.0, 12.0, 35.0):
         assert t.thrust(t.pwm_for_thrust(thrust)) == pytest.approx(thrust, abs=1e-9)
+    # the kernels' scalar curve agrees with the public one
+    from seatandem.vehicles.thrusters import _thrust
+
+    wide = np.linspace(1000, 2000, 1001)
+    assert np.allclose([_thrust(v, t.as_array()) for v in wide], t.thrust(wide), rtol=0, atol=1e-12)
 
 
 def test_ardusub_mixing_worked_examples():

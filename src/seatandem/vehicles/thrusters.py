@@ -69,13 +69,12 @@ class T200Params:
 
     def thrust(self, pwm_us: ArrayLike) -> NDArray[np.float64]:
         """Thrust [N] (positive along the thruster's forward direction) for PWM [us], any shape."""
-        pwm = np.asarray(pwm_us, dtype=float)
-        out = np.empty(pwm.shape)
-        flat, of = pwm.reshape(-1), out.reshape(-1)
-        t = self.as_array()
-        for i in range(flat.size):
-            of[i] = _thrust(flat[i], t)
-        return out
+        x = np.clip(np.asarray(pwm_us, dtype=float), self.pwm_min_us, self.pwm_max_us) - self.neutral_us
+        db, c = self.dead_band_us, self.linear_frac
+        s_fwd = np.maximum(x - db, 0.0) / (self.pwm_max_us - self.neutral_us - db)
+        s_rev = np.maximum(-x - db, 0.0) / (self.neutral_us - self.pwm_min_us - db)
+        return (self.f_fwd_max_n * s_fwd * (c + (1.0 - c) * s_fwd)
+                - self.f_rev_max_n * s_rev * (c + (1.0 - c) * s_rev))
 
     def pwm_for_thrust(self, thrust_n: float) -> float:
         """Inverse of `thrust` [us]: the PWM that gives `thrust_n` (clamped to the range; 0 -> neutral)."""

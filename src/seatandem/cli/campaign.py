@@ -37,7 +37,7 @@ def run(args: argparse.Namespace) -> int:
     from ..errors import ConfigError
     from ..report.campaign import campaign_stats, write_campaign_report
     from ..sim.campaign import CampaignSpec, load_vary_file, parse_vary, run_campaign
-    from ..sim.scenario import load_scenario, scenario_to_dict, validate_scenario_dict
+    from ..sim.scenario import load_scenario, parse_scenario
 
     if args.runs is None or args.runs <= 0:
         raise ConfigError(f"--runs must be a positive integer, got {args.runs}")
@@ -46,10 +46,10 @@ def run(args: argparse.Namespace) -> int:
     vary = load_vary_file(args.vary_file) if args.vary_file else {}
     vary.update(parse_vary(args.vary))
     scen = load_scenario(args.scenario)
-    spec = CampaignSpec(scenario_name=args.scenario, base=scenario_to_dict(scen), runs=args.runs,
+    spec = CampaignSpec(scenario_name=args.scenario, base=scen.model_dump(mode="json"), runs=args.runs,
                         vary=vary, seed=args.seed)
     result = run_campaign(spec, args.out, workers=args.workers, scheduler=args.scheduler,
-                          progress=not args.no_progress and not args.json, validate=validate_scenario_dict)
+                          progress=not args.no_progress and not args.json, validate=parse_scenario)
     stats = campaign_stats(result.rows)
     summary = {"scenario": args.scenario, "runs": args.runs, "ran_now": result.ran,
                "skipped_finished": result.skipped, "wall_time_s": result.wall_time_s,

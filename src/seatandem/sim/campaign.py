@@ -224,10 +224,36 @@ def validate_spec(spec: CampaignSpec, validate: Callable[[dict], Any]) -> None:
 
 
 def default_mission_runner(scenario: dict, seed: int) -> dict:
-    """Run one mission without MCAP log or figures (the campaign fast path); returns its summary."""
-    from .runner import run_campaign_mission
+    """Run one mission without MCAP log, recorded series or figures (the campaign fast path).
 
-    return run_campaign_mission(scenario, seed)
+    Returns the mission's summary plus ``closest_approach_m``, the distance from the target to
+    the AUV's planned coverage path (for detection probability against range).
+    """
+    from .runner import run_mission
+    from .scenario import parse_scenario
+
+    sc = parse_scenario(scenario)
+    summary = dict(run_mission(sc, seed, log=None, record=False).summary)
+    summary.setdefault("closest_approach_m", closest_approach(scenario))
+    cur = scenario.get("environment", {}).get("current", {})
+    summary.setdefault("current_speed_mps", cur.get("speed_mps", float("nan")))
+    return summary
+
+
+def closest_approach(scenario: dict) -> float:
+    """Distance [m] from the first target to the AUV's coverage polyline (waypoints), NaN if unknown."""
+    try:
+        tgt = scenario["targets"][0]
+        p = np.array([tgt["north_m"], tgt["east_m"]], dtype=float)
+        wps = np.asarray(scenario["auv"]["coverage"]["waypoints"], dtype=float)[:, :2]
+    except (KeyError, IndexError, TypeError, ValueError):
+        return float("nan")
+    if len(wps) < 2:
+        return float(np.linalg.norm(wps[0] - p)) if len(wps) else float("nan")
+    a, b = wps[:-1], wps[1:]
+    ab = b - a
+    w = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-12), 0, 1)
+    return float(np.min(np.linalg.norm(a + w[:, None] * ab - p, axis=1)))
 
 
 def run_task(task: dict, runner: Callable[[dict, int], dict] | None = None) -> dict:

@@ -123,10 +123,26 @@ def test_uses_the_shared_line_of_sight(monkeypatch):
     assert all(len(c) == 3 for c in calls)  # (north, east, down): the sphere of acceptance, Eq 23
 
 
-@pytest.mark.parametrize("law,kw", [("alos", {"gamma": 0.005}), ("ilos", {"kappa": 0.5})])
+@pytest.mark.parametrize("law,kw", [("alos", {"gamma": 0.005}), ("ilos", {"kappa": 0.5}), ("alos", {}),
+                                    ("integral", {}), ("ilos", {})])
 def test_other_los_laws_run(law, kw):
     res = run_auv_follow(seed=2, law=law, current=Current(0.1, 180.0), **kw)
     assert res.reached and res.law == law
+
+
+def test_drift_compensating_laws_remove_the_proportional_offset():
+    """PAPER_NOTES "Guidance": proportional LOS keeps e = Delta tan(beta) under a crab angle; ALOS and
+    ILOS drive it to zero. Straight 120 m leg north, 0.1 m/s current toward the west."""
+    wp = [(0.0, 0.0), (120.0, 0.0)]
+    cur = Current(0.1, 270.0)
+    out = {}
+    for law in ("proportional", "alos", "ilos"):
+        res = run_auv_follow(waypoints=wp, random_initial_pose=False, current=cur, law=law)
+        assert res.reached
+        out[law] = np.abs(res.cte[(res.along >= 80.0) & (res.along <= 115.0)]).max()
+    # beta = asin(0.1 / U) with U ~ 0.44 m/s through the water: Delta tan(beta) ~ 0.70 m
+    assert out["proportional"] == pytest.approx(3.003 * math.tan(math.asin(0.1 / 0.44)), rel=0.05)
+    assert out["alos"] < 0.05 and out["ilos"] < 0.05
 
 
 def test_bad_arguments():
@@ -136,6 +152,8 @@ def test_bad_arguments():
         run_auv_follow(usbl_sigma_m=-1.0)
     with pytest.raises(ConfigError, match="waypoints"):
         run_auv_follow(waypoints=[1.0, 2.0])
+    with pytest.raises(ConfigError, match="unknown LOS gain"):
+        run_auv_follow(gains={"kp": 1.0})
     with pytest.raises(ConfigError, match="repeated"):
         run_auv_follow(waypoints=[(0.0, 0.0), (0.0, 0.0), (10.0, 0.0)])
 

@@ -38,6 +38,12 @@ PAPER_DEPTH_M = 1.5
 DEFAULT_WAYPOINTS = ((0.0, 0.0, PAPER_DEPTH_M), (30.0, 10.0, PAPER_DEPTH_M), (50.0, -10.0, PAPER_DEPTH_M))
 #: Constant surge command (Section 3.2.1: "a constant PWM value"); about 0.44 m/s through water.
 DEFAULT_SURGE_PWM_US = 1570.0
+#: LOS law gains used when a law needs one and none is given, for U = 0.44 m/s and Delta = 3 m:
+#: the linearised cross-track loop e'' + (U/Delta) e' + U gamma e = 0 then has zeta = 0.9
+#: (gamma = 0.0151); the integral law (ki = gamma) and ILOS (kappa = gamma Delta^2) give the same
+#: characteristic polynomial. Table 5 itself runs `proportional` (Ki = 0).
+DEFAULT_GAINS = {"proportional": {}, "integral": {"ki": 0.0151}, "ilos": {"kappa": 0.136},
+                 "alos": {"gamma": 0.0151}}
 
 
 def _waypoints(waypoints, depth_m: float) -> np.ndarray:
@@ -54,11 +60,13 @@ def run_auv_follow(waypoints=None, current: Current | None = None, law: str = "p
                    usbl_sigma_m: float = 0.0, usbl_period_s: float = 1.0,
                    autopilot: AuvAutopilotParams | None = None, params: AuvParams | None = None,
                    ki: float = 0.0, kappa: float = 0.0, gamma: float = 0.0,
-                   initial_pose: tuple[float, float, float, float] | None = None, wind=None) -> FollowResult:
+                   initial_pose: tuple[float, float, float, float] | None = None, wind=None,
+                   gains: dict | None = None) -> FollowResult:
     """Run the AUV along `waypoints` ((k, 2) at the paper's 1.5 m, or (k, 3) NED [m]).
 
     current: a constant `Current` (default none). law, ki, kappa, gamma: the LOS law and its
-    gain (`guidance.los`). seed: the initial pose and the USBL noise. usbl_sigma_m: standard
+    gain (`guidance.los`); ``gains`` (a dict of those) overrides them, and a law that needs a
+    gain none of them gives gets `DEFAULT_GAINS`. seed: the initial pose and the USBL noise. usbl_sigma_m: standard
     deviation [m] of each horizontal axis of the position fix, one fix every usbl_period_s
     (0 = truth every step). autopilot: Table 5 by default, with the surge PWM of
     `DEFAULT_SURGE_PWM_US` and the heave trim that holds this vehicle's net buoyancy
@@ -81,6 +89,15 @@ def run_auv_follow(waypoints=None, current: Current | None = None, law: str = "p
         autopilot = AuvAutopilotParams.paper(surge_pwm_us=DEFAULT_SURGE_PWM_US,
                                              heave_trim_us=hover_ch3_us(params) - 1500.0)
     wp = _waypoints(waypoints, PAPER_DEPTH_M)
+    g = {"ki": ki, "kappa": kappa, "gamma": gamma}
+    if gains is not None:
+        unknown = set(gains) - set(g)
+        if unknown:
+            raise ConfigError(f"unknown LOS gain(s) {sorted(unknown)}; known: ki, kappa, gamma")
+        g.update(gains)
+    if not any(g.values()):
+        g.update(DEFAULT_GAINS.get(law, {}))
+    ki, kappa, gamma = g["ki"], g["kappa"], g["gamma"]
     los = LineOfSight(wp, autopilot.lookahead_m, autopilot.acceptance_radius_m, law=law, ki=ki, kappa=kappa,
                       gamma=gamma)
     rng = np.random.default_rng(seed)

@@ -68,6 +68,18 @@ def test_pure_p_heave_without_trim_settles_above_the_set_point():
     assert np.mean(offset) == pytest.approx(e_pred, abs=0.02)
 
 
+@pytest.mark.parametrize("trim_error_us", [-20.0, 20.0])
+def test_depth_hold_tolerates_a_mis_trimmed_heave(trim_error_us):
+    """An operator's trim 20 us off (about 40 % of the 53 us needed) moves depth by ~20/300 m only."""
+    from seatandem.vehicles.auv import hover_ch3_us
+
+    trim = hover_ch3_us(AuvParams.bluerov2()) - 1500.0 + trim_error_us
+    ap = AuvAutopilotParams.paper(surge_pwm_us=1570, heave_trim_us=trim)
+    res = run_auv_follow(waypoints=[(0.0, 0.0), (60.0, 0.0)], random_initial_pose=False, autopilot=ap)
+    steady = (res.t >= 20.0) & (res.along <= 58.0)
+    assert np.max(np.abs(res.down[steady] - PAPER_DEPTH_M)) <= 0.1
+
+
 def test_steady_speed_and_heading_are_plausible():
     res = run_auv_follow(waypoints=[(0.0, 0.0), (60.0, 0.0)], random_initial_pose=False)
     steady = (res.t >= 20.0) & (res.along <= 58.0)
@@ -135,13 +147,15 @@ def test_drift_compensating_laws_remove_the_proportional_offset():
     ILOS drive it to zero. Straight 120 m leg north, 0.1 m/s current toward the west."""
     wp = [(0.0, 0.0), (120.0, 0.0)]
     cur = Current(0.1, 270.0)
-    out = {}
+    out, u_ground = {}, {}
     for law in ("proportional", "alos", "ilos"):
         res = run_auv_follow(waypoints=wp, random_initial_pose=False, current=cur, law=law)
         assert res.reached
-        out[law] = np.abs(res.cte[(res.along >= 80.0) & (res.along <= 115.0)]).max()
-    # beta = asin(0.1 / U) with U ~ 0.44 m/s through the water: Delta tan(beta) ~ 0.70 m
-    assert out["proportional"] == pytest.approx(3.003 * math.tan(math.asin(0.1 / 0.44)), rel=0.05)
+        window = (res.along >= 80.0) & (res.along <= 115.0)
+        out[law] = np.abs(res.cte[window]).max()
+        u_ground[law] = np.median(res.speed[window])
+    # crab angle on a straight leg: tan(beta) = V_c / U_ground (U_ground ~ 0.43 m/s): Delta tan(beta) ~ 0.7 m
+    assert out["proportional"] == pytest.approx(3.003 * 0.1 / u_ground["proportional"], rel=0.05)
     assert out["alos"] < 0.05 and out["ilos"] < 0.05
 
 

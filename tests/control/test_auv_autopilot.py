@@ -147,3 +147,23 @@ def test_closed_loop_heading_step_on_the_bluerov2_model():
     assert np.argmax(np.abs(err) < 4.5) * 0.05 < 3.0  # 90 % of the step within 3 s
     assert err.max() < 30.0  # overshoot (the Munk yaw moment against small gains), bounded
     assert np.abs(err[-200:]).max() < 1.0  # settled within 1 deg after 30 s
+
+
+def test_autopilot_keeps_the_one_rule():
+    """GNC code never imports sim, sensors, vehicles, drivers or stack (DESIGN.md)."""
+    import ast
+    import inspect
+
+    import seatandem.control.auv_autopilot as mod
+
+    tree = ast.parse(inspect.getsource(mod))
+    names = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            names.append(("." * node.level) + (node.module or ""))
+        elif isinstance(node, ast.Import):
+            names.extend(a.name for a in node.names)
+    assert names
+    for n in names:
+        parts = n.lstrip(".").split(".")
+        assert not ({"sim", "sensors", "vehicles", "drivers", "stack"} & set(parts)), n

@@ -109,6 +109,9 @@ def test_bus_in_rmw_zenoh_mode_uses_ros_keys_and_graph_tokens():
             usv.poll(timeout=0.05)
         assert got and got[0].target_id == 3
         h = type_hash("seatandem_msgs/msg/Target")
+        deadline = time.monotonic() + 5
+        while not keys and time.monotonic() < deadline:
+            time.sleep(0.01)
         assert keys == [f"0/auv/target/seatandem_msgs::msg::dds_::Target_/{h}"]
         time.sleep(0.3)
         assert any(t.endswith("/NN/%/%auv/seatandem_auv") for t in tokens)

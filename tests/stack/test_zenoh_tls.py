@@ -67,7 +67,7 @@ def test_acl_only_the_auv_may_put_target(fleet_mesh):
     acl = mesh["usv"].acl
     assert acl["default_permission"] == "deny"
     ingress = {r["id"]: r for r in acl["rules"] if r["messages"] == ["put"] and r["flows"] == ["ingress"]}
-    assert ingress["auv-put-in"]["key_exprs"] == ["seatandem/auv/target"]
+    assert ingress["auv-put-in"]["key_exprs"] == ["seatandem/auv/mission_state", "seatandem/auv/target"]
     assert ingress["gcs-put-in"]["key_exprs"] == ["seatandem/gcs/command"]
     assert {s["id"]: s["cert_common_names"] for s in acl["subjects"]} == {"auv": ["auv"], "gcs": ["gcs"]}
     auv_acl = fleet_acl("auv", EXCHANGE_ROUTES, NativeScheme(), NAMES)

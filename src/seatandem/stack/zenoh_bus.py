@@ -104,6 +104,7 @@ class Route:
     qos: TopicQos = SENSOR
     key: str | None = None
     sink_topic: str | None = None
+    full_type: bool = False  # encode the seatandem type, not the ROS scalar of a paper topic (/Joy_u, ...)
 
     def __post_init__(self) -> None:
         if not self.topic or not self.source:
@@ -237,7 +238,7 @@ class ZenohBus:
     def __init__(self, participant: str, routes: Iterable[Route], *, session=None, settings=None,
                  codec=None, clock: Callable[[], float] | None = None, scheme=None, dispatch: str = "queued",
                  inbox_size: int = 10000, on_peer: Callable[[PeerEvent], None] | None = None,
-                 ros_graph: bool | None = None, local=None) -> None:
+                 ros_graph: bool | None = None, local=None, announce: bool = True) -> None:
         if dispatch not in ("queued", "inline"):
             raise ConfigError(f"dispatch must be 'queued' or 'inline', got {dispatch!r}")
         if (session is None) == (settings is None):
@@ -272,7 +273,7 @@ class ZenohBus:
             local = LocalBus(participant)
         self.local = local
         self._types: dict[str, type] = {}
-        self._forwarding_in: tuple[str, Any] | None = None
+        self._forwarding_in: tuple[str, Any, str] | None = None
         self._zsubs: dict[str, list] = {}
         self._pubs: dict[tuple[str, str], Any] = {}
         self._pub_state: dict[tuple[str, str], list] = {}  # -> [gid, seq]
@@ -291,24 +292,21 @@ class ZenohBus:
         self._ros_graph = isinstance(self.scheme, RmwZenohScheme) if ros_graph is None else ros_graph
         self._entity_id = 10
         self._ros_subs: set = set()
+        for topic in self._exports:
+            self.local.subscribe(topic, None, self._export)
         try:
+            for topic in self._imports:  # before the token: who sees us alive can reach our subscribers
+                self._declare_import(topic)
             lv = self.session.liveliness()
-            self._tokens.append(lv.declare_token(f"{LIVELINESS_PREFIX}/{participant}/{self.zid}"))
+            if announce:
+                self._tokens.append(lv.declare_token(f"{LIVELINESS_PREFIX}/{participant}/{self.zid}"))
             self._lv_sub = lv.declare_subscriber(f"{LIVELINESS_PREFIX}/**", self._on_liveliness, history=True)
-            if self._ros_graph:
+            if self._ros_graph and announce:
                 self._tokens.append(lv.declare_token(node_token(self._domain, self.zid, 0, f"seatandem_{participant}",
                                                                 f"/{participant}")))
         except Exception as exc:
             self.close()
-            raise TransportError(f"cannot declare liveliness for {participant!r}: {exc}") from None
-        for topic in self._exports:
-            self.local.subscribe(topic, None, self._export)
-        try:
-            for topic in self._imports:
-                self._declare_import(topic)
-        except TransportError:
-            self.close()
-            raise
+            raise TransportError(f"cannot declare the subscribers and liveliness of {participant!r}: {exc}") from None
 
     @property
     def latest(self) -> dict[str, Any]:
@@ -396,12 +394,12 @@ class ZenohBus:
 
     def _export(self, topic: str, msg: Any) -> None:
         """Local-bus subscriber of every routed topic: encode and hand to a worker."""
-        fwd = self._forwarding_in
-        if self._closed or (fwd is not None and fwd[0] == topic and fwd[1] is msg):
-            return  # a remote copy is not sent back out
         route = self._exports[topic]
+        fwd = self._forwarding_in
+        if self._closed or (fwd is not None and fwd[0] == topic and fwd[1] is msg and route.delivers_to(fwd[2])):
+            return  # a remote copy is not sent back where it came from (relaying onward is fine)
         try:
-            ros_type, payload = self._codec.encode(msg, topic)
+            ros_type, payload = self._codec.encode(msg, None if route.full_type else topic)
         except Exception as exc:
             self._count(topic, "encode_errors")
             log.error("%s: cannot encode %s on %s: %s", self.participant, type(msg).__name__, topic, exc)
@@ -502,7 +500,7 @@ class ZenohBus:
                     _, sep, schema = text.partition(";")
                     schema = schema if sep else None
                 ros_type = self.scheme.ros_type_of(key, schema)
-                msg = self._codec.decode(ros_type, sample.payload.to_bytes(), route.topic)
+                msg = self._codec.decode(ros_type, sample.payload.to_bytes(), None if route.full_type else route.topic)
                 if self._ros_graph and (route.source, route.key_suffix) not in self._ros_subs:
                     self._ros_subs.add((route.source, route.key_suffix))
                     self._declare_ros_entity("MS", route, ros_type, route.qos)
@@ -535,9 +533,9 @@ class ZenohBus:
                 self._count(topic, "stale")
                 return
             if self._dispatch == "inline":
-                self._deliver(topic, msg)
+                self._deliver(topic, msg, route.source)
             else:
-                self._enqueue(("msg", topic, msg))
+                self._enqueue(("msg", topic, msg, route.source))
         except Exception:
             log.exception("%s: sample handler on %s", self.participant, topic)
 
@@ -560,7 +558,7 @@ class ZenohBus:
                     break
                 item = self._inbox.popleft()
             if item[0] == "msg":
-                self._deliver(item[1], item[2])
+                self._deliver(item[1], item[2], item[3])
             elif self._on_peer is not None:
                 try:
                     self._on_peer(item[1])
@@ -569,10 +567,10 @@ class ZenohBus:
             n += 1
         return n
 
-    def _deliver(self, topic: str, msg: Any) -> None:
+    def _deliver(self, topic: str, msg: Any, source: str) -> None:
         """Publish a remote message on the local bus; a subscriber that raises is counted, not fatal."""
         self._count(topic, "delivered")
-        self._forwarding_in = (topic, msg)
+        self._forwarding_in = (topic, msg, source)
         try:
             self.local.publish(topic, msg)
         except Exception:
@@ -617,7 +615,7 @@ EXCHANGE_ROUTES: tuple[Route, ...] = (
     Route("/target_ack", "usv", ("auv", "gcs"), RELIABLE),
     Route("/usv_gps", "usv", ("auv", "gcs"), STATE),
     Route("/usv_heading", "usv", ("auv", "gcs"), STATE),
-    Route("/mission_state", "usv", ("gcs",), STATE, key="mission_state"),
-    Route("/mission_state", "auv", ("gcs",), STATE, key="mission_state"),
+    Route("/usv/mission_state", "usv", ("gcs",), RELIABLE, key="mission_state"),
+    Route("/auv/mission_state", "auv", ("usv", "gcs"), RELIABLE, key="mission_state"),
     Route("/command", "gcs", ("usv", "auv"), RELIABLE),
 )

@@ -240,3 +240,22 @@ def test_client_startup_dialogue_against_recorded_device(sick_payloads):
     assert seen[0] == "sMN SetAccessMode" and "sMN LMCstartmeas" in seen
     scans = [m for m in msgs if isinstance(m, LidarScan)]
     assert len(scans) == 43 and scans[0].frame_id == "usv/lidar"
+
+
+def test_mixed_channel_widths_and_missing_rssi_decode():
+    """DIST channels in both the 16-bit and the 8-bit sections, an ANGL channel, RSSI for one echo."""
+    head = b"sSN LMDscandata " + struct.pack(">HHIBBHHIIBBBBhIIH", 1, 1, 1, 0, 0, 1, 1, 0, 0, 0, 0, 0, 0,
+                                             -250, 5000, 0, 0)
+    n = 4
+
+    def chan(name, itemsize, values, scale=1.0):
+        arr = np.asarray(values, dtype=">u2" if itemsize == 2 else np.uint8)
+        return name + struct.pack(">ffiHH", scale, 0.0, -475000, 2500, n) + arr.tobytes()
+
+    body = (struct.pack(">H", 2) + chan(b"DIST1", 2, [1000, 0, 2000, 3000]) + chan(b"ANGL1", 2, [1, 2, 3, 4])
+            + struct.pack(">H", 2) + chan(b"DIST2", 1, [10, 20, 0, 40], scale=2.0) + chan(b"RSSI1", 1, [5, 6, 7, 8])
+            + struct.pack(">HHHHH", 0, 0, 0, 0, 0))
+    (s,) = sick.decode(sick.frame_cola_b(head + body))
+    assert s.layer == -250 and s.elevation == pytest.approx(math.radians(2.5))
+    assert np.allclose(s.ranges_m, [[1.0, np.nan, 2.0, 3.0], [0.02, 0.04, np.nan, 0.08]], equal_nan=True)
+    assert np.allclose(s.rssi, [[5, 6, 7, 8], [np.nan] * 4], equal_nan=True)

@@ -233,6 +233,13 @@ class _BinReader:
         self.p += n * itemsize
         return a
 
+    def skip(self, n: int, itemsize: int) -> int:
+        """Check that n values fit and step over them; the caller views them later (returns itemsize)."""
+        if self.p + n * itemsize > len(self.b):
+            raise ProtocolError(f"channel of {n} values runs past the telegram end")
+        self.p += n * itemsize
+        return itemsize
+
     def done(self) -> bool:
         return self.p >= len(self.b)
 
@@ -319,6 +326,9 @@ class _AsciiReader:
             raise ProtocolError("CoLa A channel value out of range")
         return a
 
+    def skip(self, n: int, itemsize: int) -> np.ndarray:
+        return self.array(n, itemsize)
+
     def done(self) -> bool:
         return self.p >= len(self.t)
 
@@ -341,6 +351,31 @@ class ScanHeader:
     layer_cdeg: int = 0
     scan_frequency_chz: int = 5000
     measurement_frequency_hhz: int = 0
+
+
+def _rows(r, chans: list[tuple], n: int) -> np.ndarray:
+    """Channels (data, scale, offset, byte position) -> one (k, n) float64 array.
+
+    CoLa B (`data` is the item size): channels of one kind follow each other at a fixed stride
+    (21-byte header + data), so all k rows convert in one numpy call through a strided view of
+    the telegram; CoLa A (`data` is the parsed array) rows are copied."""
+    k = len(chans)
+    out = np.empty((k, n))
+    if isinstance(r, _BinReader):
+        itemsize = chans[0][0]
+        dt = np.dtype(">u2" if itemsize == 2 else np.uint8)
+        stride = chans[1][3] - chans[0][3] if k > 1 else itemsize * n
+        same = all(c[0] == itemsize for c in chans)
+        if same and stride > 0 and all(chans[i + 1][3] - chans[i][3] == stride for i in range(k - 1)):
+            view = np.ndarray((k, n), dtype=dt, buffer=r.b, offset=chans[0][3], strides=(stride, itemsize))
+            out[...] = view
+            return out
+        for row, c in enumerate(chans):
+            out[row] = np.frombuffer(r.b, dtype=">u2" if c[0] == 2 else np.uint8, count=n, offset=c[3])
+        return out
+    for row, c in enumerate(chans):
+        out[row] = c[0]
+    return out
 
 
 _HEAD = struct.Struct(">HHIBBHHIIBBBBhIIH")  # status, inputs and outputs: 2 x u8 each (2 CoLa A tokens)
@@ -371,7 +406,8 @@ def _parse_scan(r, stamp: float | None, frame_id: str) -> LidarScan:
             name_b, scale, offset, start, step, n = r.unpack(_CHAN)
             if n > MAX_POINTS:
                 raise ProtocolError(f"{n} points exceeds {MAX_POINTS}")
-            raw = r.array(n, itemsize)
+            pos = r.p
+            raw = r.skip(n, itemsize)  # CoLa B: bounds-checked, converted later in one call
             if not (math.isfinite(scale) and math.isfinite(offset)):
                 raise ProtocolError("channel scale/offset not finite")
             if geometry is None:
@@ -382,7 +418,7 @@ def _parse_scan(r, stamp: float | None, frame_id: str) -> LidarScan:
             kind, idx = name[:4], name[4:]
             if kind not in ("DIST", "RSSI") or idx not in ("1", "2", "3", "4", "5"):
                 continue  # ANGL, other content types: not used
-            (dist if kind == "DIST" else rssi)[int(idx)] = (raw, scale, offset)
+            (dist if kind == "DIST" else rssi)[int(idx)] = (raw, scale, offset, pos)
     stamp_dev = h.time_since_startup_us * 1e-6
     # optional tail blocks: position, name, comment, time, event
     try:
@@ -402,9 +438,7 @@ def _parse_scan(r, stamp: float | None, frame_id: str) -> LidarScan:
     start, step, n = geometry
     echoes = sorted(dist)
     k = len(echoes)
-    ranges = np.empty((k, n))
-    for row, e in enumerate(echoes):
-        ranges[row] = dist[e][0]  # big-endian u16/u8 -> float64 in one copy
+    ranges = _rows(r, [dist[e] for e in echoes], n)
     missing = ranges == 0.0  # DIST 0: no echo
     scales = [dist[e][1] for e in echoes]
     offsets = [dist[e][2] for e in echoes]
@@ -414,15 +448,16 @@ def _parse_scan(r, stamp: float | None, frame_id: str) -> LidarScan:
         ranges *= np.array(scales)[:, None] * 1e-3
         ranges += np.array(offsets)[:, None] * 1e-3
     ranges[missing] = np.nan
-    rs = np.empty((k, n))
+    if all(e in rssi for e in echoes):
+        rs = _rows(r, [rssi[e] for e in echoes], n)
+    else:
+        rs = np.full((k, n), np.nan)
+        for row, e in enumerate(echoes):
+            if e in rssi:
+                rs[row] = _rows(r, [rssi[e]], n)[0]
     for row, e in enumerate(echoes):
-        if e not in rssi:
-            rs[row] = np.nan
-        else:
-            raw, scale, offset = rssi[e]
-            rs[row] = raw
-            if scale != 1.0 or offset != 0.0:
-                rs[row] = rs[row] * scale + offset
+        if e in rssi and (rssi[e][1] != 1.0 or rssi[e][2] != 0.0):
+            rs[row] = rs[row] * rssi[e][1] + rssi[e][2]
     scan = LidarScan(
         stamp=float(stamp if stamp is not None else stamp_dev),
         frame_id=frame_id,

@@ -216,7 +216,8 @@ def test_zero_input_never_gains_kinetic_energy():
 
 
 def test_zero_input_mechanical_energy_decays_with_restoring_moment():
-    """B = W with the CB above the CG: E = T + B h (1 - cos phi cos theta) never increases (Fossen 2011 Eq 4.6)."""
+    """B = W with the CB above the CG: E = T + B h (1 - cos phi cos theta) never increases (g(eta) of
+    Fossen 2011 Sec 4.1 is the gradient of that potential through the Euler-rate map)."""
     p = AuvParams.bluerov2().with_(net_buoyancy_n=0.0)
     h = -p.r_b[2]
     assert h > 0

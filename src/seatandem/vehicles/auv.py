@@ -1,8 +1,8 @@
 """The paper's AUV as a 6-DOF BlueROV2 (standard frame: six T200s, four vectored at 45 deg).
 
 The paper gives no AUV model (Section 2.4); this is Fossen's 6-DOF model (Fossen 2011,
-"Handbook of Marine Craft Hydrodynamics and Motion Control", Eqs 7.190-7.191 with Property 10.1
-for a constant irrotational current) with the BlueROV2 parameters of PAPER_NOTES.md
+"Handbook of Marine Craft Hydrodynamics and Motion Control", Sec 7.5, 6-DOF models for ROVs and
+AUVs, with Property 10.1 (Sec 10.3) for a constant irrotational current) with the BlueROV2 parameters of PAPER_NOTES.md
 (C.-J. Wu 2018; von Benzon et al. 2022):
 
     M nu_r' + C(nu_r) nu_r + D(nu_r) nu_r + g(eta) = tau = B f(pwm)
@@ -15,11 +15,12 @@ for a constant irrotational current) with the BlueROV2 parameters of PAPER_NOTES
 - Body origin at the centre of gravity (r_g = 0): M = M_RB + M_A = diag(m - X_udot, m - Y_vdot,
   m - Z_wdot, I_x - K_pdot, I_y - M_qdot, I_z - N_rdot).
 - C = C_RB + C_A, both skew-symmetric: C_RB = [[m S(nu2), 0], [0, -S(I nu2)]] (the
-  linear-velocity-independent form, Fossen 2011 Eq 3.63, which makes Property 10.1 exact) and
-  C_A = [[0, -S(A11 nu1)], [-S(A11 nu1), -S(A22 nu2)]] (Eq 6.43); it contains the Munk moment.
+  linear-velocity-independent form, Fossen 2011 Sec 3.3, which makes Property 10.1 exact) and
+  C_A = [[0, -S(A11 nu1)], [-S(A11 nu1), -S(A22 nu2)]] (Sec 6.3, diagonal M_A); it contains
+  the Munk moment.
 - D(nu_r) = -diag(X_u, ..., N_r) - diag(X_|u|u |u|, ..., N_|r|r |r|): every derivative <= 0
   (Fossen's sign; a zero-input run never gains kinetic energy, tested).
-- g(eta) (Eq 4.6) with weight W = m g at the CG and buoyancy B at r_b: the real BlueROV2 is
+- g(eta) (Fossen 2011 Sec 4.1, submerged vehicle) with weight W = m g at the CG and buoyancy B at r_b: the real BlueROV2 is
   trimmed slightly positive (it surfaces when the thrusters stop). Our estimates (the cited
   papers give no CG/CB for the standard frame): B - W = +2 N (about 0.2 kgf), the CG 6 cm
   below the frame centre (ballast and battery at the bottom) and the CB 2 cm above it (foam
@@ -243,14 +244,14 @@ def _f(x, tau, vc, p, out):
     W, B = p[28], p[29]
     xb, yb, zb = p[30], p[31], p[32]
     wb = W - B
-    # C_RB(nu) nu + C_A(nu) nu (Fossen 2011 Eqs 3.63, 6.43)
+    # C_RB(nu) nu + C_A(nu) nu (Fossen 2011 Secs 3.3, 6.3)
     c0 = m * (q * w - r * v) + q * az * w - r * ay * v
     c1 = m * (r * u - pr * w) + r * ax * u - pr * az * w
     c2 = m * (pr * v - q * u) + pr * ay * v - q * ax * u
     c3 = (iz - iy) * q * r + (az - ay) * v * w + (an - am) * q * r
     c4 = (ix - iz) * r * pr + (ax - az) * u * w + (ak - an) * pr * r
     c5 = (iy - ix) * pr * q + (ay - ax) * u * v + (am - ak) * pr * q
-    # g(eta) (Eq 4.6, r_g = 0)
+    # g(eta) (Fossen 2011 Sec 4.1, r_g = 0)
     g0 = wb * st
     g1 = -wb * ct * sf
     g2 = -wb * ct * cf

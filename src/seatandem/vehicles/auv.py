@@ -8,7 +8,7 @@ AUVs, with Property 10.1 (Sec 10.3) for a constant irrotational current) with th
     M nu_r' + C(nu_r) nu_r + D(nu_r) nu_r + g(eta) = tau = B f(pwm)
     eta' = J(eta) nu_r + [V_c; 0]
 
-- eta = (north, east, down, phi, theta, psi) [m, rad], NED and zyx Euler angles (Eq 14);
+- eta = (north, east, down, phi, theta, psi) [m, rad], NED and zyx Euler angles (paper Eq 14);
   nu_r = (u, v, w, p, q, r) - (R^T V_c; 0): body FRD velocities relative to the water.
   Euler angles are singular at theta = +-90 deg; a BlueROV2 never pitches near that (the
   restoring moment of the CB above the CG keeps |theta| small), so we keep them.

@@ -499,15 +499,21 @@ class AuvPositionFilter:
         self.stats["fixes_used"] += 1
         self._store(t_m, np.full(4, np.nan))
 
-    def _store(self, t: float, z: np.ndarray) -> None:
+    def _store(self, t: float, z: np.ndarray, carry: bool = False) -> None:
+        """A new newest slot at t. ``carry``: an intermediate slot (a fix between two steps) keeps the
+        previous slot's inputs (zero-order hold between the controller's ticks)."""
+        prev = self.newest
         self.newest = (self.newest + 1) % self.H
         k = self.newest
         self.ht[k] = t
         self.hx[k] = self.x
         self.hP[k] = self.P
-        self.hin[k, 0], self.hin[k, 1] = self._cmd
-        att = self._att
-        self.hin[k, 2] = att.r if (att is not None and math.isfinite(att.r)) else 0.0
+        if carry and self.count:
+            self.hin[k] = self.hin[prev]
+        else:
+            self.hin[k, 0], self.hin[k, 1] = self._cmd
+            att = self._att
+            self.hin[k, 2] = att.r if (att is not None and math.isfinite(att.r)) else 0.0
         self.hz[k] = z
         self.count = min(self.count + 1, self.H)
 
@@ -520,14 +526,13 @@ class AuvPositionFilter:
             self.stats["step_out_of_order"] += 1
             return self.odometry()
         p = self.params
-        k = self.newest
         # fixes that fell between the last step and now, in time order, at their own times
         if self._pending_fixes:
             self._pending_fixes.sort()
             for (t_m, zn, ze, r00, r01, r11) in self._pending_fixes:
                 if t_m > t:
                     break
-                self._advance(t_m, np.full(4, np.nan))
+                self._advance(t_m, np.full(4, np.nan), carry=True)
                 d2 = _delayed_fix(self.ht, self.hx, self.hP, self.hin, self.hz, self.H, self.newest, self.count,
                                   t_m, zn, ze, r00, r01, r11, self._prm, self._q, self.x, self.P, self._F,
                                   self._T, self._K, self._xs, self._Ps)
@@ -545,11 +550,10 @@ class AuvPositionFilter:
             z[2] = self._depth.depth_m
             z[3] = p.depth_std_m ** 2
             self._depth_new = False
-        del k
         self._advance(t, z)
         return self.odometry()
 
-    def _advance(self, t: float, z: np.ndarray) -> None:
+    def _advance(self, t: float, z: np.ndarray, carry: bool = False) -> None:
         dt = t - self.t
         k = self.newest
         if dt > 0:
@@ -562,10 +566,14 @@ class AuvPositionFilter:
             self.stats["depth_rejected"] += 1
         self.t = t
         if dt > 0 or self.count == 0:
-            self._store(t, z.copy())
-        else:  # same time as the newest slot: refresh it
+            self._store(t, z.copy(), carry)
+        else:  # same time as the newest slot: refresh it (and remember what was applied there)
             self.hx[k], self.hP[k] = self.x, self.P
-            self.hin[k, 0], self.hin[k, 1] = self._cmd
+            for a in (0, 2):
+                if z[a + 1] == z[a + 1]:
+                    self.hz[k, a], self.hz[k, a + 1] = z[a], z[a + 1]
+            if not carry:
+                self.hin[k, 0], self.hin[k, 1] = self._cmd
 
     # ---------------------------------------------------------------- outputs
     @property

@@ -38,7 +38,7 @@ def _sick_corpus() -> list[bytes]:
     for n, echoes in ((11, 1), (50, 3), (3, 2)):
         r = rng.uniform(0.2, 60, (echoes, n))
         r[:, ::3] = np.nan
-        out.append(sick.encode(LidarScan(1.0, "l", 250, math.radians(-2.5), math.radians(-137.5), math.radians(0.25),
+        out.append(sick.encode(LidarScan(1.0, "l", 0, math.radians(-2.5), math.radians(-137.5), math.radians(0.25),
                                          r, np.full((echoes, n), 100.0))))
     out.append(sick.encode(ImuSample(1.0, "imu", np.ones(3), np.zeros(3), np.array([0, 0, 0, 1.0]))))
     out.append(sick.encode(SopasReply(0.0, "l", "sRA", "DeviceIdent", b"\x00\x08MRS1xxxC")))

@@ -32,14 +32,17 @@ def test_all_43_lmdscandata_telegrams_decode(sick_payloads):
     assert len(scans) == 43
     for s in scans:
         assert s.ranges_m.shape == (3, 1101) and s.rssi.shape == (3, 1101)
-        assert s.layer in (250, -500, 0, -250)
-        # README: elevation is the negative of the layer field (1/100 deg)
-        assert s.elevation == pytest.approx(math.radians(-s.layer / 100.0))
+        # README: elevation is the negative of the layer field (1/100 deg): -2.5, 0, +2.5, +5.0 deg
+        assert sick.layer_field(s) in (250, -500, 0, -250)
+        assert s.elevation == pytest.approx(math.radians(-sick.layer_field(s) / 100.0))
+        # layer index as the simulated MRS1000 numbers its layers_deg (-2.5, 0, 2.5, 5.0)
+        assert math.degrees(s.elevation) == pytest.approx((-2.5, 0.0, 2.5, 5.0)[s.layer])
         # README: SICK azimuth - 90 deg = ROS azimuth, -137.5 .. +137.5 deg at 0.25 deg
         assert math.degrees(s.angle_min) == pytest.approx(-137.5)
         assert math.degrees(s.angle_increment) == pytest.approx(0.25)
         assert math.degrees(s.azimuths[-1]) == pytest.approx(137.5)
-    assert [s.layer for s in scans[:4]] == [250, -500, 0, -250]  # the 4 layers cycle
+    assert [sick.layer_field(s) for s in scans[:4]] == [250, -500, 0, -250]  # the 4 layers cycle
+    assert [s.layer for s in scans[:4]] == [0, 3, 1, 2]
 
 
 def test_ranges_and_layer_echo_match_sick_scan_xd(sick_payloads, sick_reference):
@@ -256,6 +259,6 @@ def test_mixed_channel_widths_and_missing_rssi_decode():
             + struct.pack(">H", 2) + chan(b"DIST2", 1, [10, 20, 0, 40], scale=2.0) + chan(b"RSSI1", 1, [5, 6, 7, 8])
             + struct.pack(">HHHHH", 0, 0, 0, 0, 0))
     (s,) = sick.decode(sick.frame_cola_b(head + body))
-    assert s.layer == -250 and s.elevation == pytest.approx(math.radians(2.5))
+    assert s.layer == 2 and s.elevation == pytest.approx(math.radians(2.5))
     assert np.allclose(s.ranges_m, [[1.0, np.nan, 2.0, 3.0], [0.02, 0.04, np.nan, 0.08]], equal_nan=True)
     assert np.allclose(s.rssi, [[5, 6, 7, 8], [np.nan] * 4], equal_nan=True)

@@ -30,7 +30,7 @@ def _sick_telegram() -> bytes:
 
     rng = np.random.default_rng(0)
     r = rng.uniform(0.2, 60.0, (3, 1101))
-    scan = LidarScan(0.0, "lidar", 250, math.radians(-2.5), math.radians(-137.5), math.radians(0.25), r,
+    scan = LidarScan(0.0, "lidar", 0, math.radians(-2.5), math.radians(-137.5), math.radians(0.25), r,
                      np.full((3, 1101), 200.0))
     return sick.encode(scan)
 

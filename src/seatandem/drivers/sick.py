@@ -22,7 +22,10 @@ LMDscandata payload (after ``"sSN LMDscandata "``), all big-endian in CoLa B:
 Conventions (data README, sick_scan_xd): elevation = -layer/100 deg (layer field 250 is the
 layer at -2.5 deg); ROS azimuth = SICK azimuth - 90 deg; distances DIST*scale+offset are in
 mm; a distance of 0 is "no echo" and becomes NaN. Output :class:`messages.LidarScan`:
-``layer`` = the raw layer field [1/100 deg], ``ranges_m`` (n_echoes, n_points) in metres.
+``layer`` = the index of the layer in the MRS1000's elevations (-2.5, 0, +2.5, +5.0 deg), as
+the simulated MRS1000 (``sensors.lidar``) numbers them, i.e. layer field 250 -> 0, 0 -> 1,
+-250 -> 2, -500 -> 3 (-1 for any other field value: ``elevation`` always holds the angle);
+``ranges_m`` (n_echoes, n_points) in metres.
 
 InertialMeasurementUnit payload (after ``"sSN InertialMeasurementUnit "``, CoLa B, BE):
   3 x f32 acceleration [m/s^2], 3 x f32 angular velocity [rad/s], 3 x f32 (reserved, zero in
@@ -46,6 +49,8 @@ from .messages import ImuSample, SopasReply
 from .stream import BufferedFramer
 
 TCP_PORT = 2112
+#: the MRS1000 layer fields [1/100 deg] in layer-index order (elevations -2.5, 0, +2.5, +5.0 deg)
+MRS1000_LAYER_FIELDS = (250, 0, -250, -500)
 STX4 = b"\x02\x02\x02\x02"
 MAX_COLA_B_PAYLOAD = 1 << 20  # the largest MRS6000 telegram is ~100 kB
 MAX_COLA_A_FRAME = 1 << 21
@@ -461,7 +466,7 @@ def _parse_scan(r, stamp: float | None, frame_id: str) -> LidarScan:
     scan = LidarScan(
         stamp=float(stamp if stamp is not None else stamp_dev),
         frame_id=frame_id,
-        layer=int(h.layer_cdeg),
+        layer=MRS1000_LAYER_FIELDS.index(h.layer_cdeg) if h.layer_cdeg in MRS1000_LAYER_FIELDS else -1,
         elevation=math.radians(-h.layer_cdeg / 100.0),
         angle_min=math.radians(start / 10000.0 - 90.0),
         angle_increment=math.radians(step / 10000.0),
@@ -567,7 +572,7 @@ def encode_scan_payload(scan: LidarScan, header: ScanHeader | None = None) -> by
     step = int(round(math.degrees(scan.angle_increment) * 10000.0))
     if not 0 <= step <= 0xFFFF:
         raise ProtocolError(f"angle increment {scan.angle_increment} rad does not fit the step field")
-    layer = int(scan.layer) if scan.layer is not None else int(round(-math.degrees(scan.elevation) * 100))
+    layer = layer_field(scan)
     t_us = int(h.time_since_startup_us or round(scan.stamp * 1e6)) & 0xFFFFFFFF
     out = bytearray(b"sSN LMDscandata ")
     out += struct.pack(">HHIBBHHIIHHhII", h.version, h.device_number, h.serial_number,
@@ -668,14 +673,24 @@ def binary_to_cola_a(payload: bytes) -> bytes:
     return " ".join(toks).encode()
 
 
+def layer_field(scan: LidarScan) -> int:
+    """The telegram's layer field [1/100 deg] of a scan: minus its elevation."""
+    if not math.isfinite(scan.elevation):
+        raise ProtocolError("LidarScan elevation is not finite")
+    v = int(round(-math.degrees(scan.elevation) * 100.0))
+    if not -32768 <= v <= 32767:
+        raise ProtocolError(f"elevation {scan.elevation} rad does not fit the layer field")
+    return v
+
+
 def ros_frame_id(scan: LidarScan, echo: int) -> str:
     """sick_scan_xd's LaserScan frame id for (layer, echo): ``cloud_POS_250_DIST1`` etc.
 
     The sign and digits are those of the raw layer field (1/100 deg), not of the elevation:
     layer field 250 (elevation -2.5 deg) is ``POS_250``; -500 (elevation +5 deg) is ``NEG_500``.
     """
-    sign = "NEG" if scan.layer < 0 else "POS"
-    return f"cloud_{sign}_{abs(int(scan.layer)):03d}_DIST{echo + 1}"
+    field = layer_field(scan)
+    return f"cloud_{'NEG' if field < 0 else 'POS'}_{abs(field):03d}_DIST{echo + 1}"
 
 
 def sopas_command(text: bytes | str) -> bytes:

@@ -152,3 +152,49 @@ def project_kernel(R, trig, rmin, rmax, last, gap):
                 out[base + k, 0] = r * trig[l, k, 0]
                 out[base + k, 1] = r * trig[l, k, 1]
     return out, bad
+
+
+@njit(cache=True)
+def peaks_u8_kernel(inten, r, blank, thr, rmax):
+    """Algorithm 1 on a uint8 sweep (B, n) with bin ranges r (n,): peak range per beam or NaN.
+
+    Ties go to the nearest bin (the first in index order), as np.argmax in `beam_peak`.
+    """
+    B, n = inten.shape
+    out = np.full(B, np.nan)
+    ascending = True
+    for k in range(1, n):
+        if r[k] < r[k - 1]:
+            ascending = False
+            break
+    if ascending:
+        k0 = 0
+        while k0 < n and r[k0] < blank:
+            k0 += 1
+        k1 = n
+        while k1 > k0 and r[k1 - 1] > rmax:
+            k1 -= 1
+        if k1 <= k0:
+            return out
+        for b in range(B):
+            best = np.uint8(0)
+            for k in range(k0, k1):  # branchless max (vectorizes), then the first bin holding it
+                best = max(best, inten[b, k])
+            if np.float64(best) > thr:
+                for k in range(k0, k1):
+                    if inten[b, k] == best:
+                        out[b] = r[k]
+                        break
+        return out
+    for b in range(B):
+        best = -1
+        kb = -1
+        for k in range(n):
+            if r[k] >= blank and r[k] <= rmax:
+                v = np.int64(inten[b, k])
+                if v > best:
+                    best = v
+                    kb = k
+        if kb >= 0 and best > thr:
+            out[b] = r[kb]
+    return out

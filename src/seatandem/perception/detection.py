@@ -57,7 +57,7 @@ def _check_beam_arrays(ranges_m: ArrayLike, intensities: ArrayLike) -> tuple[NDA
     if i.dtype != np.uint8:
         if not np.isfinite(i).all():
             raise InputError("sonar beam: intensities contain NaN or inf")
-        if i.min() < 0 or i.max() > 255:
+        if i.size and (i.min() < 0 or i.max() > 255):
             raise InputError(f"sonar beam: intensities must be within 0..255, got {i.min():g}..{i.max():g}")
     return r, i
 
@@ -92,6 +92,11 @@ def sweep_peaks(ranges_m: ArrayLike, intensities: ArrayLike, blanking_m: float =
     r, i = _check_beam_arrays(ranges_m, intensities)
     if i.ndim != 2 or r.ndim not in (1, 2):
         raise InputError(f"sweep_peaks takes intensities (beams, bins), got {i.shape}")
+    if i.dtype == np.uint8 and r.ndim == 1:
+        from ._fast import peaks_u8_kernel
+
+        return peaks_u8_kernel(np.ascontiguousarray(i), np.ascontiguousarray(r), float(blanking_m), float(threshold),
+                               float(max_range_m))
     keep = (r >= blanking_m) & (r <= max_range_m)
     if i.dtype == np.uint8:
         vals = i.astype(np.int16)

@@ -142,53 +142,28 @@ class Mrs1000:
         dirs = np.stack([dn, de, d[..., 2]], -1).reshape(-1, 3)
         hits = world.raycast(o, dirs, p.range_max_m)
         n_l, n_p = len(layers), p.n_points
-        t = hits.t
-        N = t.size
-        refl = hits.optical * hits.cos_incidence
-        hi = np.flatnonzero(np.isfinite(t))
-        ok = t[hi] <= p.range_max_m * np.sqrt(refl[hi] / 0.9)
-        hi = hi[ok]
-        th = t[hi] + rng.normal(0.0, p.range_noise_m, hi.size) if p.range_noise_m > 0 else t[hi]
-        hard = np.full(N, np.nan)
-        hard_q = np.full(N, np.nan)
-        hard[hi] = th
-        hard_q[hi] = 254 * np.clip(refl[hi] * np.minimum(1.0, (10.0 / np.maximum(th, 1e-3)) ** 2), 0, 1)
+        N = hits.t.size
+        noise = rng.normal(0.0, p.range_noise_m, N) if p.range_noise_m > 0 else np.zeros(N)
+        t_water = np.full(N, np.nan)
         if p.water_return_prob > 0:
             with np.errstate(divide="ignore", invalid="ignore"):
                 tw = np.where(dirs[:, 2] > 0, -o[2] / dirs[:, 2], np.inf)
-            wr = np.flatnonzero(hits.water & (rng.random(N) < p.water_return_prob) & (tw <= p.range_max_m))
-            hard[wr] = tw[wr]
-            hard_q[wr] = rng.uniform(2, 30, wr.size)
-        # clutter: near echoes in front of the hard echo (rain, fog), at most one of each per beam
-        clut_r, clut_q = [], []
+            wr = hits.water & (rng.random(N) < p.water_return_prob) & (tw <= p.range_max_m)
+            t_water[wr] = tw[wr]
+        # clutter: near echoes (rain, fog), at most one of each per beam, kept if in front of the hard echo
+        rows_r, rows_q = [], []
         for prob, mean in ((p.rain_prob, p.rain_mean_m), (p.fog_prob, p.fog_mean_m)):
             if prob > 0:
-                sel = np.flatnonzero(rng.random(N) < prob)
-                rc = p.range_min_m + rng.exponential(mean, sel.size)
-                keep = (rc < CLUTTER_MAX_M) & ~(rc >= hard[sel])
-                cr = np.full(N, np.nan)
-                cq = np.full(N, np.nan)
-                cr[sel[keep]] = rc[keep]
-                cq[sel[keep]] = rng.uniform(2, 20, int(keep.sum()))
-                clut_r.append(cr)
-                clut_q.append(cq)
-        hard = np.where(hard <= p.range_max_m, hard, np.nan)
-        R = np.full((3, N), np.nan)
-        Q = np.full((3, N), np.nan)
-        R[0], Q[0] = hard, hard_q
-        if clut_r:
-            cr = np.stack(clut_r)
-            cq = np.stack(clut_q)
-            rays = np.flatnonzero((~np.isnan(cr)).any(axis=0))
-            sub_r = np.concatenate([cr[:, rays], hard[None, rays]])  # clutter (<= 2 rows) then hard
-            sub_q = np.concatenate([cq[:, rays], hard_q[None, rays]])
-            key = np.where(np.isnan(sub_r), np.inf, sub_r)
-            srt = np.argsort(key, axis=0)
-            sub_r = np.take_along_axis(sub_r, srt, 0)[:3]
-            sub_q = np.take_along_axis(sub_q, srt, 0)[:3]
-            R[: sub_r.shape[0], rays] = sub_r
-            Q[: sub_q.shape[0], rays] = sub_q
-        R, Q = R[: p.max_echoes], Q[: p.max_echoes]
+                rc = p.range_min_m + rng.exponential(mean, N)
+                rc[(rng.random(N) >= prob) | (rc >= CLUTTER_MAX_M)] = np.nan
+                rows_r.append(rc)
+                rows_q.append(rng.uniform(2, 20, N))
+        clut_r = np.array(rows_r).reshape(len(rows_r), N)
+        clut_q = np.array(rows_q).reshape(len(rows_q), N)
+        from ._lidar_fast import assemble_echoes
+
+        R, Q = assemble_echoes(hits.t, hits.optical * hits.cos_incidence, noise, t_water, clut_r, clut_q,
+                               float(p.range_min_m), float(p.range_max_m), int(p.max_echoes))
         R = R.reshape(p.max_echoes, n_l, n_p)
         Q = Q.reshape(p.max_echoes, n_l, n_p)
         inc = math.radians(p.step_deg)

@@ -301,13 +301,15 @@ class World:
         return (np.concatenate(rows) if rows else np.zeros((0, 3))), ranges
 
     # ------------------------------------------------------------------ ray casting (LiDAR)
-    def raycast(self, origin, dirs, max_range: float = np.inf) -> RayHits:
+    def raycast(self, origin, dirs, max_range: float = np.inf, fast: bool = True) -> RayHits:
         """Nearest hard hit of each ray ``origin + t * dirs`` (unit directions, NED, (R, 3)).
 
         Vectorized over rays and primitives: a bearing cull (each primitive's bounding circle
         seen from ``origin``) selects candidate (ray, primitive) pairs, then the exact
         intersections (slab method for boxes, quadratic for cylinders and spheres) run on the
         pairs. Rays that go down meet the water surface z = 0 and stop there (``water``).
+        ``fast`` runs the numba kernel (`_fast.raycast_kernel`, a brute-force loop over rays and
+        primitives) instead of the numpy path; both give the same hits.
         """
         o = np.asarray(origin, dtype=float).reshape(3)
         d = np.asarray(dirs, dtype=float).reshape(-1, 3)
@@ -318,6 +320,8 @@ class World:
         cos_best = np.zeros(nr)
         if nr == 0:
             return RayHits(np.zeros(0), np.zeros(0, np.int64), np.zeros(0), np.zeros(0), np.zeros(0, bool))
+        if fast:
+            return self._raycast_fast(o, d, max_range)
         az = np.arctan2(d[:, 1], d[:, 0])
         order = np.argsort(az)
         az_sorted = az[order]
@@ -360,6 +364,30 @@ class World:
         hit = np.isfinite(t_best)
         return RayHits(np.where(hit, t_best, np.nan), np.where(hit, solid, -1), np.where(hit, optical, 0.0),
                        np.where(hit, cos_best, 0.0), water)
+
+    @cached_property
+    def _kernel_arrays(self) -> tuple:
+        empty = {"cyl": np.zeros((0, 5)), "sph": np.zeros((0, 4)), "box": np.zeros((0, 7))}
+        kinds = ("cyl", "sph", "box")
+        arrs = [np.ascontiguousarray(self._prims[k]["p"]) if k in self._prims else empty[k] for k in kinds]
+        npmax = max(1, max(a.shape[0] for a in arrs))
+        solid_of = np.full((3, npmax), -1, dtype=np.int64)
+        optical_of = np.zeros((3, npmax))
+        for i, k in enumerate(kinds):
+            if k in self._prims:
+                n = self._prims[k]["p"].shape[0]
+                solid_of[i, :n] = self._prims[k]["solid"]
+                optical_of[i, :n] = self._prims[k]["optical"]
+        return arrs[0], arrs[1], arrs[2], solid_of, optical_of
+
+    def _raycast_fast(self, o: NDArray, d: NDArray, max_range: float) -> RayHits:
+        from ._fast import finish_hits, raycast_kernel
+
+        cyl, sph, box, solid_of, optical_of = self._kernel_arrays
+        d = np.ascontiguousarray(d)
+        mr = float(min(max_range, 1e300))
+        t, kind, prim, cosi = raycast_kernel(o, d, cyl, sph, box, mr)
+        return RayHits(*finish_hits(o, d, t, kind, prim, cosi, solid_of, optical_of, mr))
 
     # ------------------------------------------------------------------ scatterers (sonar)
     @cached_property

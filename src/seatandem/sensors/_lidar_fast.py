@@ -1,0 +1,55 @@
+"""Numba kernel assembling the MRS1000 echoes per beam (see sensors/lidar.py for the model)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def assemble_echoes(t, refl, noise, t_water, clut_r, clut_q, rmin, rmax, max_e):
+    """Per beam: the hard echo (detected within rmax sqrt(refl / 0.9), plus noise), a water return
+    where given, and the clutter echoes in front of it, sorted by range; at most max_e.
+
+    Returns ranges and RSSI, each (max_e, N), NaN where there is no echo.
+    """
+    n = t.shape[0]
+    k = clut_r.shape[0]
+    R = np.full((max_e, n), np.nan)
+    Q = np.full((max_e, n), np.nan)
+    br = np.empty(k + 1)
+    bq = np.empty(k + 1)
+    for i in range(n):
+        h = np.nan
+        hq = np.nan
+        ti = t[i]
+        if not math.isnan(ti) and ti <= rmax * math.sqrt(max(refl[i], 0.0) / 0.9):
+            h = ti + noise[i]
+            hq = 254.0 * min(max(refl[i] * min(1.0, (10.0 / max(h, 1e-3)) ** 2), 0.0), 1.0)
+        elif not math.isnan(t_water[i]):
+            h = t_water[i]
+            hq = 10.0
+        if not math.isnan(h) and (h < rmin or h > rmax):
+            h = np.nan
+        m = 0
+        for c in range(k):
+            rc = clut_r[c, i]
+            if not math.isnan(rc) and rc >= rmin and rc <= rmax and (math.isnan(h) or rc < h):
+                j = m  # insertion sort by range
+                while j > 0 and br[j - 1] > rc:
+                    br[j] = br[j - 1]
+                    bq[j] = bq[j - 1]
+                    j -= 1
+                br[j] = rc
+                bq[j] = clut_q[c, i]
+                m += 1
+        if not math.isnan(h):
+            br[m] = h
+            bq[m] = hq
+            m += 1
+        for e in range(min(m, max_e)):
+            R[e, i] = br[e]
+            Q[e, i] = bq[e]
+    return R, Q

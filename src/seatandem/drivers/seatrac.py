@@ -1,10 +1,12 @@
 """Blueprint Subsea SeaTrac X150 / X110 serial protocol.
 
 Source: "SeaTrac X100 Series Serial Command Interface Reference" (UM-140-D00221, fw 1.2):
-section 5 (message framing), 6.3.6 CID_E, 6.3.7 CST_E, 6.4.2 ACOFIX_T, 7.2.1 CID_STATUS
-(STATUS_BITS_E), 7.6.9 CID_XCVR_FIX, 8.1 PING protocol, 8.4 DAT protocol.
+the message-format section (framing, checksum), 6.3.6 CID_E, 6.3.7 CST_E, 6.4 structures
+(ACOFIX_T), CID_STATUS with STATUS_BITS_E, 7.6.9 CID_XCVR_FIX, 8.1 PING protocol messages, the
+DAT protocol messages (CID_DAT_SEND, CID_DAT_RECEIVE). Field layouts were cross-read with a
+public C++ driver of the X150.
 
-Framing (section 5): a command is ``#`` + ASCII hex of [CID, payload...] + ASCII hex of the
+Framing: a command is ``#`` + ASCII hex of [CID, payload...] + ASCII hex of the
 CRC-16 (the ARC variant: poly 0xA001 reflected, init 0) over those *binary* bytes, sent LOW
 byte first, + CR LF. Responses from the beacon start with ``$`` instead. The manual's example:
 the bare command CID 0x15 is sent as ``#15C1CF`` (CRC 0xCFC1).
@@ -12,7 +14,7 @@ the bare command CID 0x15 is sent as ``#15C1CF`` (CRC 0xCFC1).
 All multi-byte fields are little-endian; angles are deci-degrees, distances decimetres,
 VOS dm/s, signal levels centibels; everything is SI at the API (radians, metres, seconds).
 
-ACOFIX_T (6.4.2): u8 dest, u8 src, u8 flags, u8 msg type, i16 yaw, i16 pitch, i16 roll,
+ACOFIX_T (structure in 6.4): u8 dest, u8 src, u8 flags, u8 msg type, i16 yaw, i16 pitch, i16 roll,
 u16 depth local, u16 VOS, i16 RSSI; then by flag bits:
 - bit 0 RANGE_VALID: u32 range count (16 kHz ticks), i32 range time (100 ns), u16 dist (dm);
 - bit 1 USBL_VALID: u8 channels (<= 4), i16 x channels RSSI (cB), i16 azimuth (ddeg),
@@ -65,10 +67,10 @@ CST_XCVR_RESP_TIMEOUT = 0x34
 CST_XCVR_RESP_ERROR = 0x35
 CST_XCVR_RESP_WRONG = 0x36
 
-# AMSGTYPE_E (6.3.1)
+# AMSGTYPE_E (acoustic message type)
 MSG_OWAY, MSG_OWAYU, MSG_REQ, MSG_RESP, MSG_REQU, MSG_RESPU, MSG_REQX, MSG_RESPX = range(8)
 
-# STATUS_BITS_E (7.2.1) and the block sizes they append
+# STATUS_BITS_E (CID_STATUS output selection) and the block sizes they append
 STATUS_ENVIRONMENT = 0x01  # u16 supply mV, i16 temp ddegC, i32 pressure mbar, i32 depth dm, u16 VOS dm/s
 STATUS_ATTITUDE = 0x02  # i16 yaw, pitch, roll ddeg
 STATUS_MAG_CAL = 0x04  # u8 buf %, u8 valid, u32 age s, u8 fit %
@@ -81,7 +83,7 @@ _STATUS_EXTRA_SIZES = ((STATUS_MAG_CAL, 7), (STATUS_ACC_CAL, 12), (STATUS_AHRS_R
 DEVICE_ELEVATION_POSITIVE_UP = True
 
 MAX_LINE = 2 + 2 * 256 + 4 + 2  # sync + hex of <= 256 bytes + CRC + CRLF (largest message ~ 200 B)
-MAX_DAT = 31  # DAT payload limit (8.4.1)
+MAX_DAT = 31  # DAT payload limit (CID_DAT_SEND: PACKET_LEN 0..31)
 
 _D = math.pi / 1800.0  # deci-degree -> rad
 
@@ -101,7 +103,7 @@ _CRC_TABLE = _crc_table()
 
 
 def crc16(data: bytes) -> int:
-    """CRC-16/ARC (poly 0x8005 reflected = 0xA001, init 0, no final XOR), manual section 5."""
+    """CRC-16/ARC (poly 0x8005 reflected = 0xA001, init 0, no final XOR), as the manual's framing."""
     c = 0
     for b in data:
         c = (c >> 8) ^ _CRC_TABLE[(c ^ b) & 0xFF]

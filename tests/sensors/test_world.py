@@ -91,3 +91,32 @@ def test_buoy_parts_and_scatterers_stay_between_surface_and_bottom():
 def test_bad_scene_values_name_the_field(make, field):
     with pytest.raises(ConfigError, match=field):
         make()
+
+
+def test_numba_raycast_agrees_with_the_numpy_path():
+    rng = np.random.default_rng(12)
+    for trial in range(10):
+        solids = []
+        for k in range(12):
+            n, e = rng.uniform(-40, 40, 2)
+            kind = k % 4
+            if kind == 0:
+                solids.append(Box(n, e, rng.uniform(-2, 0), rng.uniform(0.5, 4), rng.uniform(0.5, 2), rng.uniform(0.3, 1.5),
+                                  yaw=rng.uniform(-3, 3)))
+            elif kind == 1:
+                solids.append(Cylinder(n, e, rng.uniform(0.05, 1), rng.uniform(-4, -0.5), rng.uniform(0, 4)))
+            elif kind == 2:
+                solids.append(Sphere(n, e, rng.uniform(-2, 1), rng.uniform(0.2, 2)))
+            else:
+                solids.append(Buoy(n, e, float_radius_m=rng.uniform(0.1, 0.6), freeboard_m=rng.uniform(0.2, 1.0)))
+        w = World(depth_m=5.0, solids=tuple(solids))
+        o = np.array([rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-2.5, -0.5)])
+        d = rng.normal(size=(2000, 3))
+        d[:, 2] *= 0.1
+        d /= np.linalg.norm(d, axis=1, keepdims=True)
+        a, b = w.raycast(o, d, 64.0, fast=True), w.raycast(o, d, 64.0, fast=False)
+        np.testing.assert_array_equal(np.isnan(a.t), np.isnan(b.t))
+        np.testing.assert_allclose(a.t[~np.isnan(a.t)], b.t[~np.isnan(b.t)], rtol=1e-9)
+        np.testing.assert_array_equal(a.solid, b.solid)
+        np.testing.assert_allclose(a.cos_incidence, b.cos_incidence, atol=1e-9)
+        np.testing.assert_array_equal(a.water, b.water)

@@ -20,12 +20,15 @@ def localize_kernel(pts, poses, per_point, merge_d, gap_tol, split_d, min_points
     ned = np.empty((n, 2))
     m = 0
     idx = np.empty(n, np.int64)
+    c, s = math.cos(poses[0, 2]), math.sin(poses[0, 2])
     for k in range(n):
         x, y = pts[k, 0], pts[k, 1]
         if math.isnan(x) or math.isnan(y):
             continue
-        p = k if per_point else 0
-        c, s = math.cos(poses[p, 2]), math.sin(poses[p, 2])
+        p = 0
+        if per_point:
+            p = k
+            c, s = math.cos(poses[p, 2]), math.sin(poses[p, 2])
         ned[m, 0] = poses[p, 0] + c * x + s * y  # Eqs 15-18
         ned[m, 1] = poses[p, 1] + s * x - c * y
         idx[m] = k

@@ -157,3 +157,14 @@ def test_session_times_out_on_a_silent_head():
     s = mc.MicronSession(Silent(), MicronParams(0.0, "s"), clock=clock, timeout=1.0)
     with pytest.raises(TransportError, match="wait_alive"):
         s.start()
+
+
+def test_fake_head_sector_scan_sweeps_back_and_forth():
+    head = mc.FakeMicronHead()
+    params = MicronParams(0.0, "sonar", range_m=10.0, n_bins=50, step=16 * G16, left_limit=100 * G16,
+                          right_limit=260 * G16, hd_ctrl=0x2381)  # adc8on, no 'cont': sector scan
+    s = mc.MicronSession(head, params)
+    s.start()
+    units = np.rint(np.array([b.bearing for b in s.scan(25)]) / G16).astype(int)
+    assert units.min() == 100 and units.max() == 260
+    assert list(units[:12]) == list(range(100, 261, 16)) + [244]

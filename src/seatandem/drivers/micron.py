@@ -466,6 +466,7 @@ class FakeMicronHead:
                                                 unique_id=0x1234, program_length=54321, checksum=0xBEEF)
         self.params: MicronParams | None = None
         self.position = 0
+        self.direction = 1
         self.time_ms = 0
         self.out = bytearray()
         self.framer = MicronFramer()
@@ -498,12 +499,21 @@ class FakeMicronHead:
         return len(data)
 
     def _advance(self) -> None:
+        """Step the head: a continuous scan (HdCtrl bit 1) wraps from the right limit to the
+        left one; a sector scan sweeps back and forth between the limits."""
         p = self.params
         step = int(round(p.step / _G2R))
         lo, hi = int(round(p.left_limit / _G2R)), int(round(p.right_limit / _G2R))
-        self.position += step
-        if self.position > hi:
-            self.position = lo  # continuous scan wraps; a sector scan would reverse
+        if p.hd_ctrl & HDCTRL_CONT:
+            self.position += step
+            if self.position > hi:
+                self.position = lo
+        else:
+            nxt = self.position + self.direction * step
+            if not lo <= nxt <= hi:
+                self.direction = -self.direction
+                nxt = self.position + self.direction * step
+            self.position = min(max(nxt, lo), hi)
         self.time_ms += 20
 
     def read(self, n: int = 4096) -> bytes:

@@ -138,6 +138,17 @@ std_msgs/Header header
 int32 target_id
 builtin_interfaces/Time target_stamp
 """,
+    PKG + "GuidanceStatus": """\
+# LOS guidance state (paper Eqs 19-24): e [m] positive to starboard, angles [rad, true, NED].
+std_msgs/Header header
+builtin_interfaces/Time path_stamp
+int32 leg
+float64 cross_track_error
+float64 along_track
+float64 path_angle
+float64 heading_cmd
+bool finished
+""",
     PKG + "Command": """\
 # A ground-station command to a vehicle: abort, hold, resume (or manual, auto).
 std_msgs/Header header
@@ -191,14 +202,24 @@ def typestore():
     return ts
 
 
+def _stack_types() -> None:
+    """Stack-internal message types (stack.nodes.GuidanceStatus), registered on first use."""
+    from ..stack.nodes import GuidanceStatus
+
+    _TYPE_OF[GuidanceStatus] = PKG + "GuidanceStatus"
+
+
 def ros_type_of(msg: Any, topic: str | None = None) -> str:
     """The ROS 2 type name a message is encoded as (on `topic`, if it is a scalar topic)."""
     if topic in SCALAR_TOPICS and isinstance(msg, SCALAR_TOPICS[topic][1]):
         return SCALAR_TOPICS[topic][0]
-    try:
-        return _TYPE_OF[type(msg)]
-    except KeyError:
-        raise TypeError(f"no ROS 2 type for {type(msg).__name__}") from None
+    name = _TYPE_OF.get(type(msg))
+    if name is None and type(msg).__name__ == "GuidanceStatus":
+        _stack_types()
+        name = _TYPE_OF.get(type(msg))
+    if name is None:
+        raise TypeError(f"no ROS 2 type for {type(msg).__name__}")
+    return name
 
 
 @lru_cache(maxsize=None)
@@ -437,6 +458,10 @@ def _to_ros(msg: Any, topic: str | None) -> tuple[str, Any]:
         return name, T(header=h, target_id=int(msg.target_id), target_stamp=_time(msg.target_stamp))
     if isinstance(msg, m.Command):
         return name, T(header=h, vehicle=str(msg.vehicle), command=str(msg.command))
+    if name == PKG + "GuidanceStatus":
+        return name, T(header=h, path_stamp=_time(msg.path_stamp), leg=int(msg.leg),
+                       cross_track_error=float(msg.cross_track_error), along_track=float(msg.along_track),
+                       path_angle=float(msg.path_angle), heading_cmd=float(msg.heading_cmd), finished=bool(msg.finished))
     raise TypeError(f"no ROS 2 type for {type(msg).__name__}")  # pragma: no cover
 
 
@@ -535,6 +560,12 @@ def _from_ros(name: str, o: Any, topic: str | None) -> Any:
         return m.TargetAck(st, fid, int(o.target_id), time_to_stamp(o.target_stamp.sec, o.target_stamp.nanosec))
     if name == PKG + "Command":
         return m.Command(st, fid, str(o.vehicle), str(o.command))
+    if name == PKG + "GuidanceStatus":
+        from ..stack.nodes import GuidanceStatus
+
+        return GuidanceStatus(st, fid, time_to_stamp(o.path_stamp.sec, o.path_stamp.nanosec), int(o.leg),
+                              float(o.cross_track_error), float(o.along_track), float(o.path_angle),
+                              float(o.heading_cmd), bool(o.finished))
     raise ProtocolError(f"no seatandem message for ROS 2 type {name!r}")
 
 

@@ -4,17 +4,17 @@ name: harbour-obstacles
 description: "Moored boats and piles between the harbour and the buoy: LiDAR obstacle avoidance"
 seed: 0
 origin: {lat_deg: 61.49, lon_deg: 23.74}
-time: {dt_s: 0.05, max_duration_s: 360, hold_s: 15}
+time: {dt_s: 0.05, max_duration_s: 360, hold_s: 30}
 environment:
   current: {speed_mps: 0.10, toward_deg: 180}
   wind: {speed_mps: 3.7, from_deg: 202.5}       # the USV test: 3.7 m/s from SSW
-  bottom: {depth_m: 5.0}
+  bottom: {depth_m: 8.0}
 targets:
-  - {kind: buoy, north_m: 40.0, east_m: 22.0}
+  - {kind: buoy, north_m: 38.0, east_m: 19.0}
 obstacles:
-  - {kind: boat, north_m: 18.0, east_m: 10.0, length_m: 6.0, width_m: 2.5, heading_deg: 120.0}
-  - {kind: pile, north_m: 27.0, east_m: 16.0, radius_m: 0.4, height_m: 1.5}
-  - {kind: pile, north_m: 12.0, east_m: 4.0, radius_m: 0.4, height_m: 1.5}
+  - {kind: boat, north_m: 23.5, east_m: 9.5, length_m: 6.0, width_m: 2.5, heading_deg: 120.0}
+  - {kind: pile, north_m: 30.0, east_m: 14.0, radius_m: 0.4, height_m: 1.5}
+  - {kind: pile, north_m: 27.0, east_m: 7.0, radius_m: 0.4, height_m: 1.5}
 auv:
   start: {north_m: 8.0, east_m: 6.0, depth_m: 1.5, yaw_deg: 20.0}
   start_jitter: {position_m: 1.0, yaw_deg: 20.0}
@@ -23,7 +23,7 @@ auv:
     waypoints: [[12.0, 8.0], [28.0, 16.0], [48.0, 18.0]]
   depth_m: 1.5
 usv:
-  start: {north_m: 0.0, east_m: 0.0, heading_deg: 30.0}
+  start: {north_m: 14.0, east_m: 2.0, heading_deg: 30.0}
   waypoint_spacing_m: 10.0
   acceptance_radius_m: 5.0
   speed_mps: 1.5

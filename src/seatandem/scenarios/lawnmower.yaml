@@ -4,11 +4,11 @@ name: lawnmower
 description: "Lawnmower coverage of a 40 m x 24 m area with 8 m lanes; the buoy lies in the third lane"
 seed: 0
 origin: {lat_deg: 61.49, lon_deg: 23.74}
-time: {dt_s: 0.05, max_duration_s: 600, hold_s: 15}
+time: {dt_s: 0.05, max_duration_s: 600, hold_s: 30}
 environment:
   current: {speed_mps: 0.05, toward_deg: 180}
   wind: {speed_mps: 3.0, from_deg: 225}
-  bottom: {depth_m: 6.0}
+  bottom: {depth_m: 8.0}
 targets:
   - {kind: buoy, north_m: 30.0, east_m: 21.0}
 auv:

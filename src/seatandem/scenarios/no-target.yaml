@@ -9,7 +9,7 @@ time: {dt_s: 0.05, max_duration_s: 300, hold_s: 5}
 environment:
   current: {speed_mps: 0.10, toward_deg: 180}
   wind: {speed_mps: 6.0, from_deg: 225}
-  bottom: {depth_m: 5.0}
+  bottom: {depth_m: 8.0}
 targets: []
 auv:
   start: {north_m: 8.0, east_m: 6.0, depth_m: 1.5, yaw_deg: 20.0}
@@ -19,5 +19,5 @@ auv:
     waypoints: [[12.0, 8.0], [28.0, 16.0], [48.0, 18.0]]
   depth_m: 1.5
 usv:
-  start: {north_m: 0.0, east_m: 0.0, heading_deg: 30.0}
+  start: {north_m: 14.0, east_m: 2.0, heading_deg: 30.0}
 expect: {outcome: no_target}

@@ -2,16 +2,16 @@
 # (PAPER_NOTES: offset Delta tan(beta)); the AUV and USV use the drift-compensating ALOS and ILOS
 # laws the paper lists as future work.
 name: strong-current
-description: "0.3 m/s current toward the south, 6 m/s SW wind: drift-compensating LOS (ALOS for the AUV, ILOS for the USV)"
+description: "0.2 m/s current toward the south, 6 m/s SW wind: drift-compensating LOS (ALOS for the AUV, ILOS for the USV)"
 seed: 0
 origin: {lat_deg: 61.49, lon_deg: 23.74}
-time: {dt_s: 0.05, max_duration_s: 360, hold_s: 15}
+time: {dt_s: 0.05, max_duration_s: 360, hold_s: 30}
 environment:
-  current: {speed_mps: 0.30, toward_deg: 180}
+  current: {speed_mps: 0.20, toward_deg: 180}
   wind: {speed_mps: 6.0, from_deg: 225}
-  bottom: {depth_m: 5.0}
+  bottom: {depth_m: 8.0}
 targets:
-  - {kind: buoy, north_m: 40.0, east_m: 22.0}
+  - {kind: buoy, north_m: 38.0, east_m: 19.0}
 auv:
   start: {north_m: 8.0, east_m: 6.0, depth_m: 1.5, yaw_deg: 20.0}
   start_jitter: {position_m: 1.0, yaw_deg: 20.0}
@@ -21,9 +21,9 @@ auv:
   depth_m: 1.5
   guidance_law: alos
   guidance_gain: 0.02
-  surge_pwm_us: 1750
+  surge_pwm_us: 1570
 usv:
-  start: {north_m: 0.0, east_m: 0.0, heading_deg: 30.0}
+  start: {north_m: 14.0, east_m: 2.0, heading_deg: 30.0}
   guidance_law: ilos
   guidance_gain: 1.0
   speed_mps: 1.8

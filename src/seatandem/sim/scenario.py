@@ -146,7 +146,7 @@ class AuvCfg(_M):
     acceptance_radius_m: PosFloat = 1.371
     guidance_law: Literal["proportional", "integral", "ilos", "alos"] = "proportional"
     guidance_gain: NonNeg = 0.0  # ki / kappa / gamma of the chosen law (0 for proportional)
-    surge_pwm_us: Annotated[int, Field(ge=1500, le=1900)] = 1650
+    surge_pwm_us: Annotated[int, Field(ge=1500, le=1900)] = 1570
     target_repeat_s: PosFloat = 2.0
     start_s: NonNeg = 0.0
 

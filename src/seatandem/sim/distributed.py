@@ -352,7 +352,7 @@ def _remote_stacks():
 
 
 def run_world(scenario, seed: int | None, settings, *, speed: float = 1.0, wait_peers_s: float = 60.0,
-              report_wait_s: float = 10.0, max_wall_s: float | None = None,
+              report_wait_s: float = 10.0, max_wall_s: float | None = None, actuator_timeout_s: float = 1.0,
               progress: Callable[[dict], None] | None = None) -> tuple[dict, Any]:
     """Run the simulated world in real time (x `speed`) with the vehicles over Zenoh.
 
@@ -409,6 +409,7 @@ def run_world(scenario, seed: int | None, settings, *, speed: float = 1.0, wait_
                     break
                 if n == 0:
                     time.sleep(min(left, 0.001))
+            _actuator_watchdog(runner, actuator_timeout_s)
             runner.step()
             publish_clock("RUNNING")
             if progress is not None and runner.t >= next_progress:
@@ -449,6 +450,29 @@ def run_world(scenario, seed: int | None, settings, *, speed: float = 1.0, wait_
             b.close()
         with contextlib.suppress(Exception):
             session.close()
+
+
+def _actuator_watchdog(runner, timeout_s: float) -> None:
+    """Neutral actuators when a vehicle's commands stop (its process died, the link is down).
+
+    As the display computers' joystick priority logic and ArduSub's RC failsafe do on the
+    boats (paper Section 4.1): without fresh commands for `timeout_s` [s, simulation time],
+    the waterjets go to neutral and the thrusters to 1500 us, instead of the last command
+    being held for ever. The neutral commands are published on the world's own bus only.
+    """
+    from ..messages import JoystickCommand, RcCommand
+
+    t = runner.t
+    ub, ab = runner.usv_bus, runner.auv_bus
+    j = ub.latest.get("/Joy_u")
+    if j is not None and t - j.stamp > timeout_s and (j.joy_u, j.joy_r) != (0.0, 0.0):
+        n = JoystickCommand(t, "usv/failsafe", 0.0, 0.0)
+        ub.publish("/Joy_u", n)
+        ub.publish("/Joy_r", n)
+    for c in (3, 4, 5):
+        rc = ab.latest.get(f"/rc_channel{c}")
+        if rc is not None and t - rc.stamp > timeout_s and getattr(rc, f"ch{c}_pwm_us") != 1500:
+            ab.publish(f"/rc_channel{c}", RcCommand(t, "auv/failsafe"))
 
 
 def _merge_totals(a: dict, b: dict) -> dict:

@@ -265,10 +265,14 @@ def decode(data: bytes | str, frame_id: str = "gnss", day_epoch: float = 0.0,
         pos = 0
         hexval = _HEXVAL
         handlers = HANDLERS
-        for line in text.split("\n"):
+        crlf = text.count("\r\n") == text.count("\n")  # the usual device stream: split on CR LF at once
+        sep_len = 2 if crlf else 1
+        if crlf and text.endswith("\r"):
+            text = text[:-1]  # a last line ended by a lone CR
+        for line in text.split("\r\n" if crlf else "\n"):
             start = pos
-            pos += len(line) + 1
-            if line[-1:] == "\r":
+            pos += len(line) + sep_len
+            if not crlf and line[-1:] == "\r":
                 line = line[:-1]
             if line:
                 if len(line) > MAX_SENTENCE or line[0] not in "$!":
@@ -278,24 +282,23 @@ def decode(data: bytes | str, frame_id: str = "gnss", day_epoch: float = 0.0,
                 if star < 0:
                     if require_checksum:
                         raise ProtocolError("NMEA sentence without checksum")
-                    body = line[1:]
+                    end = len(line)
                 else:
-                    cs = line[star + 1 :]
-                    sent = hexval.get(cs)
+                    sent = hexval.get(line[star + 1 :])
                     if sent is None:
-                        raise ProtocolError(f"bad checksum field {cs[:8]!r}")
+                        raise ProtocolError(f"bad checksum field {line[star + 1 : star + 9]!r}")
                     calc = px[start + star - 1] ^ px[start] if star > 1 else 0
                     if sent != calc:
-                        raise ProtocolError(f"NMEA checksum mismatch: sent {cs}, computed {calc:02X}")
-                    body = line[1:star]
-                c = body.find(",")
-                addr = body if c < 0 else body[:c]
+                        raise ProtocolError(f"NMEA checksum mismatch: sent {sent:02X}, computed {calc:02X}")
+                    end = star
+                c = line.find(",", 1, end)
+                addr = line[1:c] if c > 0 else line[1:end]
                 if len(addr) < 3:
                     raise ProtocolError(f"bad NMEA address {addr[:10]!r}")
                 fn = handlers.get(addr if addr[0] == "P" else addr[2:])
                 if fn is None:
                     continue  # a sentence type this driver does not decode
-                ms = fn(body.split(","), frame_id, day_epoch)
+                ms = fn(line[1:end].split(","), frame_id, day_epoch)
                 if ms:
                     if stamp is not None:
                         for m in ms:

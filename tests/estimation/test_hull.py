@@ -146,18 +146,37 @@ def test_current_is_estimated_from_sway_over_ground():
     assert estimate_current(log, "none") == (0.0, 0.0)
 
 
-def test_default_fieldtest_with_wind_surge_holds_yaw_quadratic_term_suffers():
-    # The default field test has wind (3.7 m/s, Section 4.3), which the estimator does not model.
-    # Surge (wind force ~1 % of the damping) stays within 5 %, I_z - N_rdot and N_r within 10 %;
-    # the wind's yaw moment (Fossen 2021 Sec 10.1.1, up to ~100 N m here) is what N_|r|r would
-    # explain at low yaw rates, so N_|r|r is off by 10-30 % (a documented limitation).
+def test_default_fieldtest_with_wind_estimates_the_wind_and_the_hull():
+    # The default field test has the Section 4.3 wind (3.7 m/s from 202.5 deg) and a current. With
+    # the wind estimated (its yaw moment, known windage) the hull is within 5 % and the wind's air
+    # velocity (3.42, 1.42) m/s is recovered up to its sense (the moment is even in the wind).
     log = make_fieldtest_log(FieldTestConfig(minutes=8.0), np.random.default_rng(9))
     fit = estimate_hull(log, si=False)
-    for name in ("M11", "X_uu"):
+    for name in ("M11", "X_uu", "M33", "N_r", "N_rr"):
         assert fit.values[name] == pytest.approx(TRUE[name], rel=0.05), name
-    for name in ("M33", "N_r"):
-        assert fit.values[name] == pytest.approx(TRUE[name], rel=0.10), name
-    assert fit.fit_r_pct >= 90.0
+    w = np.array(fit.wind_air_ned_mps) * np.sign(fit.wind_air_ned_mps[0])
+    assert np.allclose(w, [3.418, 1.416], atol=0.2)
+    assert fit.summary()["wind"]["from_deg_mod_180"] == pytest.approx(22.5, abs=3.0)
+    # Ignoring the wind, its moment is what N_|r|r explains at low yaw rates: biased by 10-30 %.
+    fit_nw = estimate_hull(log, si=False, wind="none")
+    assert abs(fit_nw.values["N_rr"] / TRUE["N_rr"] - 1) > 0.05
+    assert fit_nw.values["M11"] == pytest.approx(TRUE["M11"], rel=0.05)
+
+
+def test_wind_moment_model_matches_the_simulator():
+    # The estimator's wind yaw moment must be the one vehicles.usv integrates (Fossen 2021 10.1.1).
+    from seatandem.estimation.hull import _n_wind
+    from seatandem.vehicles.usv import NU, NX, usv_dynamics
+
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        x = np.zeros(NX)
+        x[2], x[3] = rng.uniform(-np.pi, np.pi), rng.uniform(0.5, 3.0)
+        u = np.zeros(NU)
+        u[6:8] = rng.normal(0, 3, 2)
+        n_sim = usv_dynamics(0.0, x, u, P)[5] * P.inertia_yaw
+        n_est = _n_wind.py_func(P.windage.kn, np.cos(x[2]), np.sin(x[2]), u[6], u[7])
+        assert n_est == pytest.approx(n_sim, rel=1e-9, abs=1e-9)
 
 
 def test_signs_stay_physical_and_multiple_starts_agree(must_show_fit):

@@ -39,6 +39,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--thrust", choices=("joystick", "measured"), default="joystick",
                    help="usv3dof: thrust from the joystick through the paper's waterjet model (default) or from the "
                    "logged n_rpm and p_nozzle")
+    p.add_argument("--no-wind", action="store_true", help="usv3dof: do not estimate a constant wind (its yaw "
+                   "moment, known windage); by default it is estimated (identifiable up to its sense)")
     p.add_argument("--starts", type=int, default=4, metavar="K", help="usv3dof: optimisation starts per axis (default 4)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random extra starts (default 0)")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
@@ -85,7 +87,7 @@ def _usv3dof(args, log, np):
     cur = parse_speed_dir(args.current, "--current")
     current = "auto" if cur is None else tuple(float(v) for v in Current(*cur).ned[:2])
     fit = estimate_hull(log, current=current, thrust=args.thrust, n_starts=args.starts,
-                        rng=np.random.default_rng(args.seed))
+                        rng=np.random.default_rng(args.seed), wind="none" if args.no_wind else "estimate")
     data = {"model": "usv3dof", "log": str(args.log), "n_samples": log.n, "dt_s": log.dt,
             "duration_s": log.duration_s} | fit.summary()
 
@@ -160,6 +162,10 @@ def _text(model: str, d: dict) -> str:
         if d["at_bound"]:
             lines.append(f"  - at a sign bound (the data push past the physical sign; the interval is one-sided): "
                          f"{', '.join(d['at_bound'])}")
+        if d["wind"] is not None:
+            w = d["wind"]
+            lines.append(f"  wind estimated from the yaw moment: {w['speed_mps']:.2f} m/s, axis {w['from_deg_mod_180']:.0f} deg "
+                         f"(from that direction or its opposite; the moment cannot tell)")
         if any(d["current_ned_mps"]):
             lines.append(f"  current estimated from v: north {d['current_ned_mps'][0]:+.3f}, east {d['current_ned_mps'][1]:+.3f} m/s")
         lines.append(f"wrote {d['out']}/usv_params.yaml, estimate.json")

@@ -34,6 +34,12 @@ Identifiability (reported with every estimate, `HullFit.identifiability`):
 - The equations are homogeneous in (tau, M, D): a thrust-scale error k (tau_true = k tau_model)
   scales every estimated hull coefficient by 1/k. The data cannot detect it; only a known thrust
   (Table 1, a bollard-pull test) fixes the scale.
+- Wind: with `wind="none"` its yaw moment biases N_|r|r (10-30 % with the Section 4.3 wind of
+  3.7 m/s). `wind="estimate"` (the default) adds the air velocity (north, east) as two
+  unknowns in the yaw fit with the known windage of `WindageParams` (Fossen 2021 Sec 10.1.1); it
+  is identifiable because the moment changes with the heading, but only up to its sense (the
+  moment is even in the wind vector: "from 202.5 deg" and "from 22.5 deg" fit alike). The surge
+  fit ignores wind (its force is about 1 % of the damping).
 - X_u (linear) and X_|u|u (quadratic) are strongly correlated when the speed varies little
   relative to its mean; the correlation is reported and X_u's interval is wide.
 
@@ -154,9 +160,24 @@ def waterjet_drive(log: UsvLog, params: UsvParams, thrust: str = "joystick") -> 
     return Drive(np.ascontiguousarray(a), np.ascontiguousarray(b), h, k, wj.thrust_f0_n, wj.thrust_f1_ns_per_m)
 
 
+@njit(inline="always")
+def _n_wind(kn, c, s, wn, we):
+    """Wind yaw moment as `vehicles.usv` models it (Fossen 2021 Sec 10.1.1, the true wind in body
+    axes; the hull's own air drag is inside Table 4): -2 k_n u_rw v_rw with u_rw = -(c w_N + s w_E),
+    v_rw = s w_N - c w_E, (c, s) = (cos, sin) of the heading, (w_N, w_E) the air velocity (NED).
+    Even in w: only the wind's axis, not its sense, can be identified from the yaw moment."""
+    u_rw = -(c * wn + s * we)
+    v_rw = s * wn - c * we
+    return -2.0 * kn * u_rw * v_rw
+
+
 @njit(cache=True)
-def _sim_hull(a, b, f0, f1, m11, xu, xuu, m33, nr, nrr, u0, r0, h, k, nlog, yaw):
-    """RK4 of the coupled surge/yaw ODEs (yaw optional), sampled every k steps -> (u, r) at the log rows."""
+def _sim_hull(a, b, f0, f1, m11, xu, xuu, m33, nr, nrr, u0, r0, h, k, nlog, yaw, cs, sn, kn, wn, we):
+    """RK4 of the coupled surge/yaw ODEs (yaw optional), sampled every k steps -> (u, r) at the log rows.
+
+    cs, sn (M, 3): cos/sin of the measured heading at each step's start, middle, end; kn the wind
+    yaw coefficient (0: no wind), (dn, de) = current - wind air velocity (NED) [m/s].
+    """
     u_out = np.empty(nlog)
     r_out = np.empty(nlog)
     u = u0
@@ -164,6 +185,7 @@ def _sim_hull(a, b, f0, f1, m11, xu, xuu, m33, nr, nrr, u0, r0, h, k, nlog, yaw)
     u_out[0] = u
     r_out[0] = r
     hh = 0.5 * h
+    wind = kn != 0.0
     for m in range(a.shape[0]):
         t1 = max(f0 - f1 * u, 0.0)
         k1 = (t1 * a[m, 0] + xu * u + xuu * abs(u) * u) / m11
@@ -177,13 +199,19 @@ def _sim_hull(a, b, f0, f1, m11, xu, xuu, m33, nr, nrr, u0, r0, h, k, nlog, yaw)
         t4 = max(f0 - f1 * u4, 0.0)
         k4 = (t4 * a[m, 2] + xu * u4 + xuu * abs(u4) * u4) / m11
         if yaw:
-            l1 = (t1 * b[m, 0] + nr * r + nrr * abs(r) * r) / m33
+            w1 = w2 = w3 = w4 = 0.0
+            if wind:
+                w1 = _n_wind(kn, cs[m, 0], sn[m, 0], wn, we)
+                w2 = _n_wind(kn, cs[m, 1], sn[m, 1], wn, we)
+                w3 = _n_wind(kn, cs[m, 1], sn[m, 1], wn, we)
+                w4 = _n_wind(kn, cs[m, 2], sn[m, 2], wn, we)
+            l1 = (t1 * b[m, 0] + w1 + nr * r + nrr * abs(r) * r) / m33
             r2 = r + hh * l1
-            l2 = (t2 * b[m, 1] + nr * r2 + nrr * abs(r2) * r2) / m33
+            l2 = (t2 * b[m, 1] + w2 + nr * r2 + nrr * abs(r2) * r2) / m33
             r3 = r + hh * l2
-            l3 = (t3 * b[m, 1] + nr * r3 + nrr * abs(r3) * r3) / m33
+            l3 = (t3 * b[m, 1] + w3 + nr * r3 + nrr * abs(r3) * r3) / m33
             r4 = r + h * l3
-            l4 = (t4 * b[m, 2] + nr * r4 + nrr * abs(r4) * r4) / m33
+            l4 = (t4 * b[m, 2] + w4 + nr * r4 + nrr * abs(r4) * r4) / m33
             r = r + h / 6.0 * (l1 + 2.0 * l2 + 2.0 * l3 + l4)
         u = u + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         if (m + 1) % k == 0:
@@ -191,6 +219,19 @@ def _sim_hull(a, b, f0, f1, m11, xu, xuu, m33, nr, nrr, u0, r0, h, k, nlog, yaw)
             u_out[i] = u
             r_out[i] = r
     return u_out, r_out
+
+
+def heading_stages(log: UsvLog, drive: Drive) -> tuple[NDArray, NDArray]:
+    """cos/sin of the measured heading (unwrapped, linearly interpolated) at each RK4 step's start,
+    middle and end, (M, 3) each."""
+    psi = np.unwrap(log.yaw)
+    hh = 0.5 * drive.h
+    m = drive.a.shape[0]
+    tt = log.t[0] + np.arange(2 * m + 1) * hh
+    ps = np.interp(tt, log.t, psi)
+    j0 = 2 * np.arange(m)
+    p3 = np.column_stack([ps[j0], ps[j0 + 1], ps[j0 + 2]])
+    return np.ascontiguousarray(np.cos(p3)), np.ascontiguousarray(np.sin(p3))
 
 
 # ------------------------------------------------------------------------------ current
@@ -264,8 +305,8 @@ class HullFit:
     fit_r_pct: float
     fit_u_filtered_pct: float
     fit_r_filtered_pct: float
-    si_surge: TfFit
-    si_yaw: TfFit
+    si_surge: TfFit | None  # None when estimated with si=False
+    si_yaw: TfFit | None
     current_ned_mps: tuple[float, float]
     u_hat: NDArray = field(repr=False)  # model, over ground if a current was estimated
     r_hat: NDArray = field(repr=False)
@@ -274,14 +315,16 @@ class HullFit:
     at_bound: tuple[str, ...] = ()
     identifiability: tuple[str, ...] = ()
     thrust: str = "joystick"
+    wind_air_ned_mps: tuple[float, float] | None = None  # estimated air velocity (north, east), if asked
+    wind_ci95_mps: tuple[float, float] | None = None
 
     @property
     def si_fit_u_pct(self) -> float:
-        return self.si_surge.fit_pct
+        return self.si_surge.fit_pct if self.si_surge is not None else float("nan")
 
     @property
     def si_fit_r_pct(self) -> float:
-        return self.si_yaw.fit_pct
+        return self.si_yaw.fit_pct if self.si_yaw is not None else float("nan")
 
     def paper_values(self) -> dict[str, float]:
         """The six Table 4 coefficients in the paper's names and signs."""
@@ -315,14 +358,20 @@ class HullFit:
             "m": self.params.m, "I_z": self.params.I_z,
             "correlation": {
                 "surge": {"names": ["m_minus_X_udot", "X_u", "X_uu", "u0"], "matrix": self.correlation_surge.tolist()},
-                "yaw": {"names": ["I_z_minus_N_rdot", "N_r", "N_rr", "r0"], "matrix": self.correlation_yaw.tolist()}},
+                "yaw": {"names": ["I_z_minus_N_rdot", "N_r", "N_rr", "r0", "wind_north", "wind_east"][
+                    :self.correlation_yaw.shape[0]], "matrix": self.correlation_yaw.tolist()}},
             "current_ned_mps": list(self.current_ned_mps),
+            "wind": None if self.wind_air_ned_mps is None else {
+                "air_velocity_ned_mps": list(self.wind_air_ned_mps), "ci95_mps": list(self.wind_ci95_mps),
+                "speed_mps": float(np.hypot(*self.wind_air_ned_mps)),
+                "from_deg_mod_180": float(np.degrees(np.arctan2(-self.wind_air_ned_mps[1], -self.wind_air_ned_mps[0])) % 180.0)},
             "thrust": self.thrust,
             "at_bound": list(self.at_bound),
             "identifiability": list(self.identifiability),
             "equation_error_initial_guess": self.initial_guess,
             "start_costs": self.start_costs,
-            "si_surge": self.si_surge.summary(), "si_yaw": self.si_yaw.summary(),
+            "si_surge": self.si_surge.summary() if self.si_surge is not None else None,
+            "si_yaw": self.si_yaw.summary() if self.si_yaw is not None else None,
         })
         return out
 
@@ -383,21 +432,25 @@ def _fit_axis(resid, theta_ee: NDArray, lower: NDArray, upper: NDArray, scale: N
 
 def estimate_hull(log: UsvLog, params: UsvParams | None = None, *, current: str | tuple[float, float] = "auto",
                   thrust: str = "joystick", n_starts: int = 4, rng: np.random.Generator | None = None,
-                  si: bool = True) -> HullFit:
+                  si: bool = True, wind: str = "estimate") -> HullFit:
     """Estimate X_u, X_udot, X_|u|u, N_r, N_rdot, N_|r|r from a log (module docstring).
 
     `params` gives the known parts (m, I_z geometry, waterjets; default the paper's); the random
     extra starts draw from `rng` (default: a fixed seed 0, so results are reproducible).
+    wind: "estimate" (default) fits a constant wind in yaw, "none" ignores wind (module docstring).
     """
     params = params or UsvParams.paper()
     rng = rng if rng is not None else np.random.default_rng(0)
+    if wind not in ("none", "estimate"):
+        raise InputError(f"wind must be 'none' or 'estimate', got {wind!r}")
     check_excitation(log, params)
     with single_thread_blas():
-        return _estimate(log, params, current, thrust, n_starts, rng, si)
+        return _estimate(log, params, current, thrust, n_starts, rng, si, wind)
 
 
-def _estimate(log, params, current, thrust, n_starts, rng, si) -> HullFit:
+def _estimate(log, params, current, thrust, n_starts, rng, si, wind) -> HullFit:
     drive = waterjet_drive(log, params, thrust)
+    cs, sn = heading_stages(log, drive)
     cur = estimate_current(log, current)
     u_c = current_in_surge(log, cur)
     u_w = log.u - u_c  # measured surge through the water
@@ -416,7 +469,7 @@ def _estimate(log, params, current, thrust, n_starts, rng, si) -> HullFit:
 
     def res_u(th: NDArray) -> NDArray:
         uh, _ = _sim_hull(drive.a, drive.b, drive.f0, drive.f1, th[0], th[1], th[2], 1.0, 0.0, 0.0,
-                          th[3], 0.0, drive.h, drive.k, n, False)
+                          th[3], 0.0, drive.h, drive.k, n, False, cs, sn, 0.0, 0.0, 0.0)
         return uh - u_w
 
     big = 1e7
@@ -428,18 +481,26 @@ def _estimate(log, params, current, thrust, n_starts, rng, si) -> HullFit:
 
     # Yaw, with the surge model fixed: theta = (M33, N_r, N_rr, r0)
     u_sim, _ = _sim_hull(drive.a, drive.b, drive.f0, drive.f1, th_u[0], th_u[1], th_u[2], 1.0, 0.0, 0.0,
-                         th_u[3], 0.0, drive.h, drive.k, n, False)
+                         th_u[3], 0.0, drive.h, drive.k, n, False, cs, sn, 0.0, 0.0, 0.0)
     ee_r = _ee_guess(r_m, dt, b_log, drive.f0, drive.f1, u_sim, iz)
     th_r0 = np.r_[ee_r, np.median(r_m[:n0])]
 
+    kn = params.windage.kn if wind == "estimate" else 0.0
+
     def res_r(th: NDArray) -> NDArray:
+        wn, we = (th[4], th[5]) if kn else (0.0, 0.0)
         _, rh = _sim_hull(drive.a, drive.b, drive.f0, drive.f1, th_u[0], th_u[1], th_u[2], th[0], th[1], th[2],
-                          th_u[3], th[3], drive.h, drive.k, n, True)
+                          th_u[3], th[3], drive.h, drive.k, n, True, cs, sn, kn, wn, we)
         return rh - r_m
 
     lo_r = np.array([iz, -big, -big, -2.0])
     hi_r = np.array([100.0 * iz, 0.0, 0.0, 2.0])
     sc_r = np.array([abs(ee_r[0]), max(abs(ee_r[1]), 10.0), max(abs(ee_r[2]), 10.0), 0.01])
+    if kn:  # the wind's air velocity (north, east) as two more unknowns, known windage (WindageParams)
+        th_r0 = np.r_[th_r0, 1.0, 1.0]  # not 0: the moment is even in w, its gradient vanishes at 0
+        lo_r = np.r_[lo_r, -30.0, -30.0]
+        hi_r = np.r_[hi_r, 30.0, 30.0]
+        sc_r = np.r_[sc_r, 1.0, 1.0]
     th_r, fr, cost_r, J_r = _fit_axis(res_r, th_r0, lo_r, hi_r, sc_r, n_starts, rng)
     cov_r = covariance_from_jacobian(J_r, fr)
 
@@ -481,7 +542,9 @@ def _estimate(log, params, current, thrust, n_starts, rng, si) -> HullFit:
                    initial_guess={"M11": float(ee_u[0]), "X_u": float(ee_u[1]), "X_uu": float(ee_u[2]),
                                   "M33": float(ee_r[0]), "N_r": float(ee_r[1]), "N_rr": float(ee_r[2])},
                    start_costs={"surge": cost_u, "yaw": cost_r}, at_bound=tuple(at_bound),
-                   identifiability=tuple(ident), thrust=thrust)
+                   identifiability=tuple(ident), thrust=thrust,
+                   wind_air_ned_mps=(float(th_r[4]), float(th_r[5])) if kn else None,
+                   wind_ci95_mps=(float(ci_r[4]), float(ci_r[5])) if kn else None)
 
 
 def _identifiability(values, ci95, corr_u, corr_r, params) -> list[str]:
@@ -519,8 +582,10 @@ def predict_velocities(params: UsvParams, log: UsvLog, *, current: str | tuple[f
     n0 = max(1, int(round(0.5 / log.dt)))
     u0 = float(np.median((log.u - u_c)[:n0]))
     r0 = float(np.median(log.r[:n0]))
+    cs, sn = heading_stages(log, drive)
     uh, rh = _sim_hull(drive.a, drive.b, drive.f0, drive.f1, params.mass_surge, params.X_u, params.X_uu,
-                       params.inertia_yaw, params.N_r, params.N_rr, u0, r0, drive.h, drive.k, log.n, True)
+                       params.inertia_yaw, params.N_r, params.N_rr, u0, r0, drive.h, drive.k, log.n, True,
+                       cs, sn, 0.0, 0.0, 0.0)
     return uh + u_c, rh
 
 

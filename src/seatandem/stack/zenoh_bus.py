@@ -317,6 +317,10 @@ class ZenohBus:
         self.local.tap(callback)
 
     # ------------------------------------------------------------------ helpers
+    def set_clock(self, clock: Callable[[], float]) -> None:
+        """Replace the bus clock (stamps of the attachment, ages of the samples)."""
+        self._clock = clock
+
     @property
     def _domain(self) -> int:
         return getattr(self.scheme, "domain_id", 0)

@@ -222,3 +222,13 @@ def test_x_u_interval_coverage_over_seeds():
         for k in ("M11", "X_uu", "M33", "N_r", "N_rr"):
             assert fit.values[k] == pytest.approx(TRUE[k], rel=0.05)
     assert hits >= 8
+
+
+def test_thrust_from_measured_rpm_and_nozzle_is_close():
+    # thrust="measured": the logged n_rpm and p_nozzle drive the thrust model instead of the
+    # joystick; approximate (the sampled rpm misses its jumps at command instants), within 5 %.
+    log = calm_log(3, minutes=5.0)
+    fit = estimate_hull(log, thrust="measured", si=False)
+    assert fit.thrust == "measured"
+    for name in ("M11", "X_uu", "N_r"):
+        assert fit.values[name] == pytest.approx(TRUE[name], rel=0.05), name

@@ -18,18 +18,27 @@ def _plt():
 
 
 def plot_tf_fits(t: np.ndarray, fits: list, measured: list, path: str | os.PathLike) -> None:
-    """Fig 3 analogue: one panel per identified transfer function, measured vs model output."""
+    """Fig 3 analogue: per transfer function, measured vs model over the log (left) and zoomed on
+    the largest input step (right, 3 s before to 12 s after), where the dead time shows."""
     plt = _plt()
-    fig, axes = plt.subplots(len(fits), 1, figsize=(9, 3.2 * len(fits)), squeeze=False)
-    for ax, fit, y in zip(axes[:, 0], fits, measured):
-        ax.plot(t, y, color="0.6", lw=0.8, label="log")
-        ax.plot(t, fit.yhat, color="C1", lw=1.2,
-                label=f"SI transfer function (fit {fit.fit_pct:.1f} %, delay {fit.delay_s:.3f} s)")
-        ax.set_ylabel(fit.output_name)
-        ax.set_title(f"{fit.input_name} -> {fit.output_name}: {fit.n_poles} poles, {fit.n_zeros} zeros")
-        ax.legend(loc="best", fontsize=8)
-        ax.grid(alpha=0.3)
+    fig, axes = plt.subplots(len(fits), 2, figsize=(12, 3.2 * len(fits)), squeeze=False,
+                             gridspec_kw={"width_ratios": [2.2, 1]})
+    for row, fit, y in zip(axes, fits, measured):
+        y = np.asarray(y)
+        steps = np.abs(np.diff(fit.yhat))
+        k = int(np.argmax(steps)) if steps.size else 0
+        zoom = (t >= t[k] - 3.0) & (t <= t[k] + 12.0)
+        for ax, sel in ((row[0], slice(None)), (row[1], zoom)):
+            ax.plot(t[sel], y[sel], color="0.6", lw=0.8, label="log")
+            ax.plot(t[sel], fit.yhat[sel], color="C1", lw=1.2,
+                    label=f"SI transfer function (fit {fit.fit_pct:.1f} %, delay {fit.delay_s:.3f} s)")
+            ax.grid(alpha=0.3)
+        row[0].set_ylabel(fit.output_name)
+        row[0].set_title(f"{fit.input_name} -> {fit.output_name}: {fit.n_poles} poles, {fit.n_zeros} zeros")
+        row[1].set_title("largest step")
+        row[0].legend(loc="best", fontsize=8)
     axes[-1, 0].set_xlabel("t [s]")
+    axes[-1, 1].set_xlabel("t [s]")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

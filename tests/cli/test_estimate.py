@@ -64,6 +64,18 @@ def test_tf_writes_both_paper_transfer_functions(capsys, log_csv, tmp_path):
     assert (out / "fig3_transfer.png").is_file()
 
 
+def test_text_output_and_options(capsys, log_csv, tmp_path):
+    rc, text, _ = run(capsys, "estimate", log_csv, "--model", "usv3dof", "--out", tmp_path / "a", "--no-figures",
+                      "--current", "0,0", "--no-wind", "--starts", "2", "--seed", "3")
+    assert rc == 0 and "X_uu" in text and "m - X_udot" in text and "fit u" in text
+    d = json.loads((tmp_path / "a" / "estimate.json").read_text())
+    assert d["wind"] is None and d["current_ned_mps"] == [0.0, 0.0] and len(d["start_costs"]["surge"]) == 2
+    rc, text, _ = run(capsys, "estimate", log_csv, "--model", "tf", "--out", tmp_path / "b", "--no-figures")
+    assert rc == 0 and "f(joy_u) -> n_rpm" in text and "delay" in text
+    rc, _, err = run(capsys, "estimate", log_csv, "--model", "tf", "--order", "2", "--out", tmp_path / "c")
+    assert rc == 2 and "need --output" in err
+
+
 def test_tf_user_choice_of_columns_and_order(capsys, log_csv, tmp_path):
     rc, text, _ = run(capsys, "estimate", log_csv, "--model", "tf", "--input", "joy_r", "--output", "p_nozzle",
                       "--order", "2", "--zeros", "0", "--raw-input", "--out", tmp_path / "o", "--json", "--no-figures")

@@ -99,6 +99,8 @@ def _write_mcap(path, log, encoding="cdr", odom_topic="/usv/odometry", skip=()):
                                             log.u[i], log.v[i], 0.0, log.r[i]),
                      {"stamp": log.t[i], "u": log.u[i], "v": log.v[i], "r": log.r[i], "yaw": log.yaw[i],
                       "north": log.north[i], "east": log.east[i]})]
+            if encoding == "json":  # optional device topics, as plain {"data": x}
+                msgs += [("/usv/n_rpm", None, {"data": log.n_rpm[i]}), ("/usv/p_nozzle", None, {"data": log.p_nozzle[i]})]
             for topic, msg, js in msgs:
                 if topic in skip:
                     continue
@@ -120,7 +122,10 @@ def test_mcap_adapter_reads_joystick_and_odometry(tmp_path, small_log, encoding)
     for c in ("u", "v", "r", "north", "east"):
         assert np.allclose(getattr(log, c), getattr(small_log, c), atol=1e-9), c
     assert np.allclose(np.cos(log.yaw - small_log.yaw), 1.0)
-    assert np.all(np.isnan(log.n_rpm))  # not logged: only usv3dof (not the rpm TF) can run
+    if encoding == "json":
+        assert np.allclose(log.n_rpm, small_log.n_rpm) and np.allclose(log.p_nozzle, small_log.p_nozzle)
+    else:
+        assert np.all(np.isnan(log.n_rpm))  # not logged: only usv3dof (not the rpm TF) can run
 
 
 def test_mcap_missing_topics_are_named(tmp_path, small_log):

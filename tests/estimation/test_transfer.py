@@ -7,6 +7,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy import signal
 
 from seatandem.errors import EstimationError
@@ -46,6 +48,18 @@ def test_fractional_delay_is_exact_against_a_fine_grid():
     y_coarse = simulate_lti(A, B, C, 0.0, 0.1, 0.25, u)
     y_fine = simulate_lti(A, B, C, 0.0, 0.05, 0.25, np.repeat(u, 2))
     assert np.allclose(y_coarse, y_fine[::2], atol=1e-8)
+
+
+@settings(max_examples=25)
+@given(quarter_samples=st.integers(0, 12), pole=st.floats(0.5, 20.0), seed=st.integers(0, 1000))
+def test_fractional_delay_property(quarter_samples, pole, seed):
+    # Any delay of j/4 samples on grid dt equals whole samples on the grid dt/4 (input held 4 sub-steps).
+    u = np.random.default_rng(seed).normal(0, 1, 80)
+    A, B, C = np.array([[-pole]]), np.array([pole]), np.array([1.0])
+    delay = quarter_samples * 0.1 / 4
+    y = simulate_lti(A, B, C, 0.3, 0.1, delay, u)
+    y4 = simulate_lti(A, B, C, 0.3, 0.025, delay, np.repeat(u, 4))
+    assert np.allclose(y, y4[::4], atol=1e-9)
 
 
 def test_eq10_step_response_matches_paper_notes():

@@ -12,9 +12,11 @@ environment:
 targets:
   - {kind: buoy, north_m: 38.0, east_m: 19.0}
 obstacles:
-  - {kind: boat, north_m: 23.5, east_m: 9.5, length_m: 6.0, width_m: 2.5, heading_deg: 120.0}
-  - {kind: pile, north_m: 30.0, east_m: 14.0, radius_m: 0.4, height_m: 1.5}
-  - {kind: pile, north_m: 27.0, east_m: 7.0, radius_m: 0.4, height_m: 1.5}
+  # between the USV (west of the target) and the buoy, more than 10 m from the AUV's path so that
+  # the sonar does not take them for the target
+  - {kind: boat, north_m: 39.0, east_m: -1.0, length_m: 6.0, width_m: 2.5, heading_deg: 10.0}
+  - {kind: pile, north_m: 38.5, east_m: 6.0, radius_m: 0.4, height_m: 1.5}
+  - {kind: pile, north_m: 44.0, east_m: 3.0, radius_m: 0.4, height_m: 1.5}
 auv:
   start: {north_m: 8.0, east_m: 6.0, depth_m: 1.5, yaw_deg: 20.0}
   start_jitter: {position_m: 1.0, yaw_deg: 20.0}
@@ -23,7 +25,7 @@ auv:
     waypoints: [[12.0, 8.0], [28.0, 16.0], [48.0, 18.0]]
   depth_m: 1.5
 usv:
-  start: {north_m: 14.0, east_m: 2.0, heading_deg: 30.0}
+  start: {north_m: 40.0, east_m: -12.0, heading_deg: 90.0}   # west of the target, boats and piles in between
   waypoint_spacing_m: 10.0
   acceptance_radius_m: 5.0
   speed_mps: 1.5

@@ -6,10 +6,14 @@ beams form one obstacle (Algorithm 2, line 3: gap tolerance 0, no split by dista
 The paper does not give the distance under which "closely spaced obstacles are defined as the
 same obstacle origin" (Algorithm 2, line 12): we use 1.0 m.
 
-Beyond the paper (documented choices): split a group where consecutive points jump more than
-``split_distance_m`` (inf = off, as the paper), drop groups with fewer than ``min_points``
-points, the k-of-n sweep-to-sweep confirmation, and the LiDAR echo selection and filters.
-`DetectionConfig.paper()` switches everything beyond the paper off.
+Beyond the paper (documented choices, defaults chosen on the seeded scenes of
+bench/perception.py): split a sonar group where consecutive points jump more than
+``split_distance_m`` (1 m; inf = off, as the paper), drop groups with fewer than
+``min_points`` points, report a target only when seen in ``confirm_k`` = 3 of the last
+``confirm_n`` = 4 sweeps within ``confirm_gate_m`` = 0.5 m, and for the LiDAR: the last echo,
+an adaptive breakpoint split (``lidar_split_distance_m`` 0.1 m + range term with
+``lidar_split_angle_deg`` 10 deg) and ``lidar_min_points`` = 3.
+`DetectionConfig.paper()` switches everything beyond the paper off (the echo stays "last").
 """
 
 from __future__ import annotations

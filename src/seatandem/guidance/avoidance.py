@@ -271,7 +271,12 @@ class AvoidancePlanner:
             for _ in range(6):
                 pts = self._detours(w, idx, rects, must, vehicle, at, L, c, sn, a, gap)
                 hit = set()
-                for p, q in zip(pts, pts[1:]):
+                legs = list(zip(pts, pts[1:]))
+                if vehicle is not None:  # the leg from the vehicle to the first point ahead of it
+                    ahead = [p for p in pts if p[3] > vehicle[0] + 0.5]
+                    if ahead:
+                        legs.append(((0.0, 0.0, True, vehicle[0], vehicle[1]), ahead[0]))
+                for p, q in legs:
                     for k, r in enumerate(rects):
                         if self._leg_hits_rect((p[3], p[4]), (q[3], q[4]), r):
                             hit.add(k)
@@ -361,13 +366,12 @@ class AvoidancePlanner:
         if vehicle is not None:
             s_v, y_v = vehicle
             if lo <= s_v <= hi:
-                # already on this detour: keep the side of the previous plan (or the side it is on)
-                prev = [y for plo, phi, y in self._sides.get(self._run, []) if plo <= s_v <= phi and phi >= lo
-                        and plo <= hi]
-                if prev and abs(prev[0]) > 0.5:
-                    return options[1][0] if prev[0] > 0 else options[0][0]
+                # already on this detour: stay on the side it is on, else that of the previous plan
                 if abs(y_v) > 1.0:
                     return options[1][0] if y_v > 0 else options[0][0]
+                prev = [y for plo, phi, y in self._sides.get(self._run, []) if plo <= s_v <= phi]
+                if prev and abs(prev[0]) > 0.5:
+                    return options[1][0] if prev[0] > 0 else options[0][0]
         ok = [o for o in options if o[1] >= self.gap_min_m]
         if ok:
             return min(ok, key=lambda o: abs(o[0]))[0]

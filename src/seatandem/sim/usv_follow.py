@@ -155,8 +155,9 @@ def run_usv_follow(path=None, current: Current | None = None, wind: Wind | None 
             if out.finished:
                 finished = True
                 t_finish = t
-                reached = closest <= acceptance_radius_m + 1e-9 or \
-                    math.hypot(n_true - target[0], e_true - target[1]) <= acceptance_radius_m
+                # reached: guidance stopped (Section 3.2.3) with the true position having come
+                # within the acceptance radius (plus 3 sigma of the GNSS noise guidance saw)
+                reached = closest <= acceptance_radius_m + 3.0 * gnss_sigma_m + 1e-9
                 if dp_hold_s <= 0:
                     break
         if not finished:
@@ -196,6 +197,8 @@ def run_usv_follow(path=None, current: Current | None = None, wind: Wind | None 
         extra["dp_time_s"] = float(len(d) * dt)
         extra["dp_max_dist_m"] = float(d.max()) if len(d) else math.nan
         extra["dp_final_dist_m"] = float(d[-1]) if len(d) else math.nan
+        last = d[-int(round(60.0 / dt)):] if len(d) * dt >= 60.0 else d[:0]
+        extra["dp_last60s_max_dist_m"] = float(last.max()) if len(last) else math.nan
     res = FollowResult(vehicle="usv", law=law, waypoints=np.asarray(wps), t=arr["t"], north=arr["n"],
                        east=arr["e"], yaw=arr["psi"], yaw_cmd=arr["psi_d"], cte=arr["cte"],
                        along=arr["along"], reached=bool(reached), speed=arr["u"], extra=extra)

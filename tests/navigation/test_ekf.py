@@ -19,15 +19,17 @@ P0 = AuvFilterParams()
 def ref_predict(x, P, dt, uc, vc, r, tu, tv, q):
     """Continuous-discrete EKF prediction written with matrices (Simon 2006, Sec 13.2), Euler for
     the kinematics and the exact exponential for the first-order speeds."""
-    n, e, d, psi, u, v, cn, ce = x
+    n, e, d, psi, u, v, cn, ce, k = x
     c, s = math.cos(psi), math.sin(psi)
     au, av = math.exp(-dt / tu), math.exp(-dt / tv)
     xn = np.array([n + (u * c - v * s + cn) * dt, e + (u * s + v * c + ce) * dt, d,
-                   (psi + r * dt + math.pi) % (2 * math.pi) - math.pi, uc + (u - uc) * au, vc + (v - vc) * av, cn, ce])
-    F = np.eye(8)
+                   (psi + r * dt + math.pi) % (2 * math.pi) - math.pi, k * uc + (u - k * uc) * au,
+                   k * vc + (v - k * vc) * av, cn, ce, k])
+    F = np.eye(9)
     F[0, 3], F[0, 4], F[0, 5], F[0, 6] = (-u * s - v * c) * dt, c * dt, -s * dt, dt
     F[1, 3], F[1, 4], F[1, 5], F[1, 7] = (u * c - v * s) * dt, s * dt, c * dt, dt
     F[4, 4], F[5, 5] = au, av
+    F[4, 8], F[5, 8] = uc * (1 - au), vc * (1 - av)
     return xn, F @ P @ F.T + np.diag(q) * dt
 
 
@@ -37,13 +39,13 @@ def ref_update(x, P, H, z, R, angle_rows=()):
         nu[i] = (nu[i] + math.pi) % (2 * math.pi) - math.pi
     S = H @ P @ H.T + R
     K = P @ H.T @ np.linalg.inv(S)
-    return x + K @ nu, (np.eye(8) - K @ H) @ P, float(nu @ np.linalg.solve(S, nu))
+    return x + K @ nu, (np.eye(9) - K @ H) @ P, float(nu @ np.linalg.solve(S, nu))
 
 
 def _random_state(rng):
-    x = np.array([10.0, -5.0, 1.5, 0.7, 0.5, 0.05, 0.1, -0.05]) + 0.1 * rng.standard_normal(8)
-    A = rng.standard_normal((8, 8))
-    return x, A @ A.T * 0.1 + np.eye(8) * 0.01
+    x = np.array([10.0, -5.0, 1.5, 0.7, 0.5, 0.05, 0.1, -0.05, 1.0]) + 0.1 * rng.standard_normal(9)
+    A = rng.standard_normal((9, 9))
+    return x, A @ A.T * 0.1 + np.eye(9) * 0.01
 
 
 @pytest.mark.parametrize("jit", [True, False], ids=["numba", "python"])
@@ -53,7 +55,7 @@ def test_kernels_match_the_textbook_ekf(jit):
     pred = ekf._predict if jit else ekf._predict.py_func
     upos = ekf._update_pos if jit else ekf._update_pos.py_func
     usc = ekf._update_scalar if jit else ekf._update_scalar.py_func
-    F, T, K = np.zeros((8, 8)), np.zeros((8, 8)), np.zeros(8)
+    F, T, K = np.zeros((9, 9)), np.zeros((9, 9)), np.zeros(9)
     q = P0.q
     for _ in range(20):
         x, P = _random_state(rng)
@@ -64,7 +66,7 @@ def test_kernels_match_the_textbook_ekf(jit):
         # position fix
         z = x[:2] + rng.standard_normal(2) * 0.5
         R = np.array([[0.4, 0.1], [0.1, 0.3]])
-        H = np.zeros((2, 8))
+        H = np.zeros((2, 9))
         H[0, 0] = H[1, 1] = 1.0
         xr, Pr, d2r = ref_update(x, P, H, z, R)
         d2 = upos(x, P, z[0], z[1], 0.4, 0.1, 0.3, 1e9, K, T)
@@ -72,7 +74,7 @@ def test_kernels_match_the_textbook_ekf(jit):
         np.testing.assert_allclose(x, xr, atol=1e-12)
         np.testing.assert_allclose(P, Pr, atol=1e-12)
         # heading (an angle, across the +-pi seam) and depth
-        Hs = np.zeros((1, 8))
+        Hs = np.zeros((1, 9))
         Hs[0, 3] = 1.0
         zpsi = float((x[3] + math.pi - 0.01 + math.pi) % (2 * math.pi) - math.pi)  # near the seam
         xr, Pr, d2r = ref_update(x, P, Hs, np.array([zpsi]), np.array([[0.02]]), angle_rows=(0,))
@@ -329,3 +331,34 @@ def test_params_validation_names_the_field():
         AuvFilterParams(gate_prob=1.0)
     assert AuvFilterParams().gate_chi2 == pytest.approx(13.8155, abs=1e-3)  # chi2_2(0.999)
     assert ekf._chi2_1dof(0.999) == pytest.approx(10.8276, abs=1e-3)  # chi2_1(0.999)
+
+
+def test_lock_out_recovery_after_a_consistent_track_of_rejected_fixes():
+    """If the estimate has left the fixes (here the fixes jump 8 m for good at t = 60 s, as after a
+    wrong initialisation), four consistent gated-out fixes re-lock the filter onto them."""
+    def shift(t, z):
+        if t >= 60.0:
+            return Odometry(z.stamp, z.frame_id, z.north + 8.0, z.east, z.down, covariance=z.covariance)
+        return z
+
+    f, o = run_synthetic(duration=90.0, fix_hook=shift)
+    assert f.stats["relocks"] == 1
+    assert f.stats["outliers_rejected"] == 3  # the fourth was fused by the re-lock
+    late = o[o[:, 0] > 75.0]
+    assert np.all(np.abs(late[:, 1] - (late[:, 3] + 8.0)) < 1.0)  # following the (shifted) fixes
+
+
+def test_scattered_outliers_never_trigger_a_relock():
+    rng = np.random.default_rng(5)
+
+    def scatter(t, z):
+        if 60.0 <= t < 66.0:  # six reflections in a row, each somewhere else
+            a = rng.uniform(-math.pi, math.pi)
+            return Odometry(z.stamp, z.frame_id, z.north + 15 * math.cos(a), z.east + 15 * math.sin(a), z.down,
+                            covariance=z.covariance)
+        return z
+
+    f, o = run_synthetic(duration=80.0, fix_hook=scatter)
+    assert f.stats["relocks"] == 0 and f.stats["outliers_rejected"] == 6
+    err = np.hypot(o[:, 1] - o[:, 3], o[:, 2] - o[:, 4])
+    assert err[o[:, 0] > 60].max() < 1.0

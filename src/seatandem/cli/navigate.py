@@ -15,7 +15,8 @@ paper Section 4.3) for one seed or several, and writes to --out DIR (atomically)
 - ``track_seed<N>.csv`` (t, truth n/e/d, estimate n/e/d, sqrt(P_nn + P_ee)) and
   ``usbl_seed<N>.csv`` (AUV epoch, raw n/e/d, outlier, fused) per seed.
 
-Scenario file keys: `sim.nav_scenario` docstring; an example is ``scenarios/navigate.yaml``.
+Scenario file keys: `sim.nav_scenario` docstring; ``seatandem navigate --show-scenario`` prints the
+built-in scenario with every key, a starting point for a file.
 """
 
 from __future__ import annotations
@@ -36,7 +37,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     g = p.add_mutually_exclusive_group()
     g.add_argument("--seed", type=int, default=None, help="random seed (default 0)")
     g.add_argument("--seeds", metavar="LIST", help="several seeds: '0-9' or '0,3,7'; pooled metrics are printed")
-    p.add_argument("--out", required=True, metavar="DIR", help="output directory (written only on success)")
+    p.add_argument("--out", metavar="DIR", help="output directory (written only on success; required to run)")
+    p.add_argument("--show-scenario", action="store_true",
+                   help="print the scenario (the built-in one, or --scenario's, every key resolved) as YAML and exit")
     p.add_argument("--no-figure", action="store_true", help="skip the PNG figure")
     p.add_argument("--no-effects", action="store_true",
                    help="skip the outlier counterfactual reruns (outlier_max_effect_m)")
@@ -107,6 +110,13 @@ def _run(args: argparse.Namespace) -> int:
     from ..sim.nav_scenario import load_scenario, run_scenario
 
     cfg = load_scenario(args.scenario)
+    if args.show_scenario:
+        from ..sim.nav_scenario import scenario_yaml
+
+        print(scenario_yaml(cfg), end="")
+        return 0
+    if not args.out:
+        raise ConfigError("navigate: --out DIR is required (or --show-scenario)")
     seeds = parse_seeds(args.seeds) if args.seeds else [0 if args.seed is None else args.seed]
     if any(s < 0 for s in seeds):
         raise ConfigError(f"--seed must be >= 0, got {seeds[0]}")

@@ -19,14 +19,15 @@ State Estimation", 2006, Sec 13.2, continuous-discrete EKF) fuses:
 - the RC commands (`RcCommand`, ArduSub channels 5 forward and 6 lateral; PAPER_NOTES "AUV")
   through an expected-speed map (below). There is no DVL: speed comes from the thrusters only.
 
-State x = [n, e, d, psi, u, v, c_n, c_e]: NED position [m], heading [rad], surge and sway speed
-through the water [m/s], and the water current in NED [m/s] (estimated: the paper's field test
-had a river current; PAPER_NOTES "Field-test conditions"). Motion model (Fossen 2011, Sec 10.3,
-kinematics with an irrotational current, plus a first-order speed response):
+State x = [n, e, d, psi, u, v, c_n, c_e, k]: NED position [m], heading [rad], surge and sway
+speed through the water [m/s], the water current in NED [m/s] (estimated: the paper's field test
+had a river current; PAPER_NOTES "Field-test conditions") and a scale k on the speed map (the
+map is a guess; k is separable from the current once the AUV has turned). Motion model (Fossen
+2011, Sec 10.3, kinematics with an irrotational current, plus a first-order speed response):
 
-    n' = u cos psi - v sin psi + c_n      psi' = r_ahrs              c_n' = w, c_e' = w
-    e' = u sin psi + v cos psi + c_e      u' = (U(ch5) - u) / T_u    d'   = w
-                                          v' = (V(ch6) - v) / T_v
+    n' = u cos psi - v sin psi + c_n      psi' = r_ahrs                c_n' = w, c_e' = w
+    e' = u sin psi + v cos psi + c_e      u' = (k U(ch5) - u) / T_u    d'   = w,  k' = w
+                                          v' = (k V(ch6) - v) / T_v
 
 discretised per step dt: Euler for n, e, d, psi; exact exponential for u, v; F = df/dx (Euler),
 Q = diag(q) dt with the process-noise densities ``q_*`` (white noise on every state: the model
@@ -46,6 +47,10 @@ Innovation gate: a USBL fix whose squared Mahalanobis distance nu^T S^-1 nu exce
 chi2_2(``gate_prob``) (13.8 at 0.999) is rejected as an outlier (Bar-Shalom, Li & Kirubarajan,
 "Estimation with Applications to Tracking and Navigation", 2001, Sec 5.4.2). Heading and depth
 are gated the same way with one degree of freedom.
+
+Lock-out recovery: ``relock_after`` (4) consecutive gated-out fixes that form a consistent track
+mean the filter has lost the AUV (not multipath); their covariance is inflated and the newest is
+fused (``stats['relocks']``; `AuvPositionFilter._maybe_relock`).
 
 Rejected inputs are counted in ``stats`` and never fused: non-finite values or covariances,
 covariances that are not positive definite, fixes not later than the previous fix
@@ -76,8 +81,8 @@ from ..messages import Attitude, Depth, Odometry, RcCommand
 
 __all__ = ["AuvFilterParams", "AuvPositionFilter", "speed_from_pwm", "NX"]
 
-NX = 8
-IN, IE, ID, IPSI, IU, IV, ICN, ICE = range(NX)
+NX = 9
+IN, IE, ID, IPSI, IU, IV, ICN, ICE, IK = range(NX)
 _CHI2_2 = {0.99: 9.2103, 0.995: 10.5966, 0.999: 13.8155, 0.9999: 18.4207}
 
 
@@ -126,22 +131,25 @@ class AuvFilterParams:
     q_u: float = 2e-3
     q_v: float = 2e-3
     q_current: float = 2e-5
+    q_scale: float = 1e-6
     heading_std_deg: float = 1.5
     depth_std_m: float = 0.03
     tilt_std_deg: float = 0.5
     gate_prob: float = 0.999
     history_s: float = 4.0
     future_tol_s: float = 1.0
-    init_current_std_mps: float = 0.2
-    init_speed_std_mps: float = 0.2
+    init_current_std_mps: float = 0.1
+    init_speed_std_mps: float = 0.1
+    init_scale_std: float = 0.15
     init_consistency_m: float = 3.0
+    relock_after: int = 4
     frame_id: str = "ned"
 
     def __post_init__(self) -> None:
         pos = ("rate_hz", "u_max_fwd_mps", "u_max_rev_mps", "v_max_mps", "t_u_s", "t_v_s", "heading_std_deg",
                "depth_std_m", "history_s", "future_tol_s", "init_current_std_mps", "init_speed_std_mps",
-               "init_consistency_m", "tilt_std_deg")
-        nonneg = ("pwm_deadband_us", "q_pos", "q_depth", "q_psi", "q_u", "q_v", "q_current")
+               "init_consistency_m", "tilt_std_deg", "init_scale_std")
+        nonneg = ("pwm_deadband_us", "q_pos", "q_depth", "q_psi", "q_u", "q_v", "q_current", "q_scale")
         for k in pos:
             v = getattr(self, k)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
@@ -154,6 +162,8 @@ class AuvFilterParams:
             raise ConfigError(f"filter.gate_prob must be within (0.5, 1), got {self.gate_prob}")
         if self.pwm_deadband_us >= 400:
             raise ConfigError(f"filter.pwm_deadband_us must be < 400, got {self.pwm_deadband_us}")
+        if not (isinstance(self.relock_after, int) and self.relock_after >= 2):
+            raise ConfigError(f"filter.relock_after must be an integer >= 2, got {self.relock_after}")
         if self.history_s * self.rate_hz > 2000:
             raise ConfigError(f"filter.history_s * rate_hz must be <= 2000 steps, got {self.history_s * self.rate_hz}")
 
@@ -169,23 +179,23 @@ class AuvFilterParams:
     @property
     def q(self) -> np.ndarray:
         return np.array([self.q_pos, self.q_pos, self.q_depth, self.q_psi, self.q_u, self.q_v,
-                         self.q_current, self.q_current])
+                         self.q_current, self.q_current, self.q_scale])
 
 
 # ------------------------------------------------------------------------------- numerical core
 def _predict(x, P, dt, uc, vc, r, tu, tv, q, F, T):
-    """Propagate x, P by dt [s] with inputs (U, V, r) in place. F, T: (8, 8) work arrays."""
-    psi, u, v = x[3], x[4], x[5]
+    """Propagate x, P by dt [s] with inputs (U, V, r) in place. F, T: (NX, NX) work arrays."""
+    psi, u, v, ks = x[3], x[4], x[5], x[8]
     c, s = math.cos(psi), math.sin(psi)
     au, av = math.exp(-dt / tu), math.exp(-dt / tv)
     x[0] += (u * c - v * s + x[6]) * dt
     x[1] += (u * s + v * c + x[7]) * dt
     x[3] += r * dt
     x[3] = (x[3] + math.pi) % (2.0 * math.pi) - math.pi
-    x[4] = uc + (u - uc) * au
-    x[5] = vc + (v - vc) * av
-    for i in range(8):
-        for j in range(8):
+    x[4] = ks * uc + (u - ks * uc) * au
+    x[5] = ks * vc + (v - ks * vc) * av
+    for i in range(NX):
+        for j in range(NX):
             F[i, j] = 0.0
         F[i, i] = 1.0
     F[0, 3] = (-u * s - v * c) * dt
@@ -198,21 +208,23 @@ def _predict(x, P, dt, uc, vc, r, tu, tv, q, F, T):
     F[1, 7] = dt
     F[4, 4] = au
     F[5, 5] = av
+    F[4, 8] = uc * (1.0 - au)
+    F[5, 8] = vc * (1.0 - av)
     # T = F P ; P = T F^T + Q dt
-    for i in range(8):
-        for j in range(8):
+    for i in range(NX):
+        for j in range(NX):
             acc = 0.0
-            for k in range(8):
+            for k in range(NX):
                 acc += F[i, k] * P[k, j]
             T[i, j] = acc
-    for i in range(8):
-        for j in range(i, 8):
+    for i in range(NX):
+        for j in range(i, NX):
             acc = 0.0
-            for k in range(8):
+            for k in range(NX):
                 acc += T[i, k] * F[j, k]
             P[i, j] = acc
             P[j, i] = acc
-    for i in range(8):
+    for i in range(NX):
         P[i, i] += q[i] * dt
 
 
@@ -225,13 +237,13 @@ def _update_scalar(x, P, i, z, var, angle, gate, K):
     d2 = nu * nu / s
     if d2 > gate:
         return -d2
-    for k in range(8):
+    for k in range(NX):
         K[k] = P[k, i] / s
-    for k in range(8):
+    for k in range(NX):
         x[k] += K[k] * nu
     # P -= K H P = K (s K)^T, since P[i, :] = s K^T (P symmetric)
-    for a in range(8):
-        for b in range(a, 8):
+    for a in range(NX):
+        for b in range(a, NX):
             P[a, b] -= K[a] * K[b] * s
             P[b, a] = P[a, b]
     if angle:
@@ -251,18 +263,18 @@ def _update_pos(x, P, zn, ze, r00, r01, r11, gate, K, T):
     if d2 > gate:
         return -d2
     # K = P[:, :2] S^-1 (8x2), stored in K (first 8) and T[:, 0] (second column)
-    for k in range(8):
+    for k in range(NX):
         p0, p1 = P[k, 0], P[k, 1]
         K[k] = p0 * i00 + p1 * i01
         T[k, 0] = p0 * i01 + p1 * i11
-    for k in range(8):
+    for k in range(NX):
         x[k] += K[k] * nu0 + T[k, 0] * nu1
     # P -= K H P = K P[0, :] + K2 P[1, :]; compute the upper triangle from the old rows, then mirror
-    for b in range(8):
+    for b in range(NX):
         T[b, 1] = P[0, b]
         T[b, 2] = P[1, b]
-    for a in range(8):
-        for b in range(a, 8):
+    for a in range(NX):
+        for b in range(a, NX):
             P[a, b] -= K[a] * T[b, 1] + T[a, 0] * T[b, 2]
             P[b, a] = P[a, b]
     x[3] = (x[3] + math.pi) % (2.0 * math.pi) - math.pi
@@ -297,9 +309,9 @@ def _delayed_fix(ht, hx, hP, hin, hz, H, newest, count, tm, zn, ze, r00, r01, r1
             break
     if j < 0:
         return -1e300
-    for a in range(8):
+    for a in range(NX):
         xs[a] = hx[j, a]
-        for b in range(8):
+        for b in range(NX):
             Ps[a, b] = hP[j, a, b]
     dt0 = tm - ht[j]
     if dt0 > 0:
@@ -314,21 +326,21 @@ def _delayed_fix(ht, hx, hP, hin, hz, H, newest, count, tm, zn, ze, r00, r01, r1
         if dt > 0:
             _predict(xs, Ps, dt, hin[k, 0], hin[k, 1], hin[k, 2], prm[0], prm[1], q, F, T)
         _apply_meas(xs, Ps, hz[kn], prm[3:], K)
-        for a in range(8):
+        for a in range(NX):
             hx[kn, a] = xs[a]
-            for b in range(8):
+            for b in range(NX):
                 hP[kn, a, b] = Ps[a, b]
         k = kn
     if j == newest:  # the fix is after the newest slot's time: the newest posterior now sits at tm
         # keep slot times exact: re-predict the fixed state back onto nothing; store it at tm
         ht[newest] = tm
-        for a in range(8):
+        for a in range(NX):
             hx[newest, a] = xs[a]
-            for b in range(8):
+            for b in range(NX):
                 hP[newest, a, b] = Ps[a, b]
-    for a in range(8):
+    for a in range(NX):
         x[a] = xs[a]
-        for b in range(8):
+        for b in range(NX):
             P[a, b] = Ps[a, b]
     return d2
 
@@ -384,6 +396,7 @@ class AuvPositionFilter:
         self._depth: Depth | None = None
         self._depth_new = False
         self._last_fix_t = -math.inf
+        self._rejected_run: list[tuple] = []
         self.stats: Counter[str] = Counter()
         self.last_d2 = math.nan
 
@@ -454,19 +467,63 @@ class AuvPositionFilter:
         d2 = _delayed_fix(self.ht, self.hx, self.hP, self.hin, self.hz, self.H, self.newest, self.count, t_m,
                           fix.north, fix.east, r00, r01, r11, self._prm, self._q, self.x, self.P, self._F, self._T,
                           self._K, self._xs, self._Ps)
-        return self._count_fix(d2)
+        return self._count_fix(d2, (t_m, fix.north, fix.east, r00, r01, r11))
 
-    def _count_fix(self, d2: float) -> bool:
+    def _count_fix(self, d2: float, fix: tuple | None = None) -> bool:
         if d2 <= -1e299:
             self.stats["usbl_too_old"] += 1
             return False
         if d2 < 0:
             self.stats["outliers_rejected"] += 1
             self.last_d2 = -d2
+            if fix is not None:
+                self._rejected_run.append(fix)
+                return self._maybe_relock()
             return False
         self.stats["fixes_used"] += 1
         self.last_d2 = d2
+        self._rejected_run.clear()
         return True
+
+    def _maybe_relock(self) -> bool:
+        """Recover from a lock-out (the estimate has left the fixes and the gate rejects them all).
+
+        ``relock_after`` consecutive gated-out fixes that agree with each other (successive ones
+        within ``init_consistency_m`` + u_max dt) are a track the filter has lost, not multipath
+        (2 % outliers: four in a row 1.6e-7, and reflections do not line up). The covariance of
+        the position (by the squared innovation plus R), speeds and current (by their initial
+        variances) is then inflated through the whole history and the newest of those fixes is
+        fused. Returns True if it was fused."""
+        p = self.params
+        run = self._rejected_run
+        if len(run) < p.relock_after:
+            return False
+        last = run[-p.relock_after:]
+        for a, b in zip(last[:-1], last[1:]):
+            if math.hypot(b[1] - a[1], b[2] - a[2]) > p.init_consistency_m + p.u_max_fwd_mps * (b[0] - a[0]):
+                del run[: len(run) - p.relock_after + 1]
+                return False
+        t_m, zn, ze, r00, r01, r11 = run[-1]
+        run.clear()
+        infl = (zn - self.x[IN]) ** 2 + (ze - self.x[IE]) ** 2 + r00 + r11
+        sv, sc = p.init_speed_std_mps ** 2, p.init_current_std_mps ** 2
+        for P in (self.hP, self.P[None]):
+            P[:, IN, IN] += infl
+            P[:, IE, IE] += infl
+            P[:, IU, IU] += sv
+            P[:, IV, IV] += sv
+            P[:, ICN, ICN] += sc
+            P[:, ICE, ICE] += sc
+        self.stats["relocks"] += 1
+        d2 = _delayed_fix(self.ht, self.hx, self.hP, self.hin, self.hz, self.H, self.newest, self.count, t_m, zn, ze,
+                          r00, r01, r11, self._prm, self._q, self.x, self.P, self._F, self._T, self._K, self._xs,
+                          self._Ps)
+        if d2 >= 0:
+            self.stats["fixes_used"] += 1
+            self.stats["outliers_rejected"] -= 1  # it was not an outlier after all
+            return True
+        self.stats["relock_failed"] += 1
+        return False
 
     def _try_init(self, t_m: float, fix: Odometry) -> None:
         """Initialise on two consecutive fixes that agree (a first outlier must not seed the filter)."""
@@ -493,6 +550,8 @@ class AuvPositionFilter:
         x[IU], x[IV] = self._cmd
         P[IU, IU] = P[IV, IV] = p.init_speed_std_mps ** 2
         P[ICN, ICN] = P[ICE, ICE] = p.init_current_std_mps ** 2
+        x[IK] = 1.0
+        P[IK, IK] = p.init_scale_std ** 2
         self.x[:], self.P[:] = x, P
         self.t = t_m
         self.initialized = True
@@ -536,7 +595,7 @@ class AuvPositionFilter:
                 d2 = _delayed_fix(self.ht, self.hx, self.hP, self.hin, self.hz, self.H, self.newest, self.count,
                                   t_m, zn, ze, r00, r01, r11, self._prm, self._q, self.x, self.P, self._F,
                                   self._T, self._K, self._xs, self._Ps)
-                self._count_fix(d2)
+                self._count_fix(d2, (t_m, zn, ze, r00, r01, r11))
             self._pending_fixes = [f for f in self._pending_fixes if f[0] > t]
         z = self._zbuf
         z[:] = np.nan

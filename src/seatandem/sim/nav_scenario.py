@@ -58,7 +58,7 @@ from ..sensors.truth import PairTruth, VehicleTruth
 from ..sensors.usbl import SeatracParams, SeatracUsbl
 
 __all__ = ["ScenarioConfig", "load_scenario", "simulate", "navigate_log", "run_scenario", "NavRun", "SimLog",
-           "outage_metrics", "outlier_effects", "parse_scenario",
+           "outage_metrics", "outlier_effects", "parse_scenario", "scenario_yaml",
            "PAPER_WAYPOINTS"]
 
 #: Three waypoints (north, east) [m] relative to the moored USV, 20-60 m away (the Must-show range band).
@@ -200,6 +200,24 @@ def parse_scenario(data: dict | None) -> ScenarioConfig:
     cfg.gnss_params(), cfg.usbl_params(), cfg.depth_params(), cfg.ahrs_params(), cfg.filter_params()
     cfg.usbl_nav_params()
     return cfg
+
+
+def scenario_yaml(cfg: ScenarioConfig) -> str:
+    """The scenario as YAML with every key resolved (the device and filter sections in full)."""
+    import yaml
+
+    def plain(v):
+        if isinstance(v, dict):
+            return {k: plain(x) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [plain(x) for x in v]
+        return v
+
+    data = cfg.model_dump()
+    for key, params in (("gnss", cfg.gnss_params()), ("usbl", cfg.usbl_params()), ("depth", cfg.depth_params()),
+                        ("ahrs", cfg.ahrs_params()), ("filter", cfg.filter_params())):
+        data[key] = {f.name: getattr(params, f.name) for f in dataclasses.fields(params) if f.init}
+    return yaml.safe_dump(plain(data), sort_keys=False)
 
 
 def load_scenario(path: str | Path | None) -> ScenarioConfig:
@@ -510,9 +528,10 @@ def outlier_effects(log: SimLog, base: NavRun | None = None) -> list[tuple[int, 
     out = []
     for seq in sorted(log.outlier_seqs):
         alt = navigate_log(log, frozenset({seq}))
-        n = min(len(base.est), len(alt.est))
-        d = base.est[:n, :2] - alt.est[:n, :2]
-        out.append((seq, float(np.max(np.hypot(d[:, 0], d[:, 1]))) if n else 0.0))
+        # compare at the times both runs have an estimate (without the fix the filter may start later)
+        common, ia, ib = np.intersect1d(np.round(base.est_t, 6), np.round(alt.est_t, 6), return_indices=True)
+        d = base.est[ia, :2] - alt.est[ib, :2]
+        out.append((seq, float(np.max(np.hypot(d[:, 0], d[:, 1]))) if len(common) else 0.0))
     return out
 
 

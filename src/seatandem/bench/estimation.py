@@ -32,10 +32,10 @@ def _median_s(fn, repeat: int) -> float:
 
 @benchmark("estimate_usv_s", "s", 10.0, "lower")
 def estimate_usv_s(quick: bool) -> float:
-    """Hull estimate (usv3dof) of a 10-minute, 20 Hz log [s]; quick: a 1.5-minute log, once."""
+    """Hull estimate (usv3dof) of a 10-minute, 20 Hz log [s]; quick: a 1.1-minute log, once."""
     from ..estimation.hull import estimate_hull
 
-    log = _log(1.5 if quick else 10.0)
+    log = _log(1.1 if quick else 10.0)
     return _median_s(lambda: estimate_hull(log, rng=np.random.default_rng(0)), 1 if quick else 5)
 
 
@@ -44,6 +44,6 @@ def estimate_tf_s(quick: bool) -> float:
     """Eq 10 and Eq 12 transfer functions (delay searched to 1 s) from a 10-minute, 20 Hz log [s]."""
     from ..estimation.transfer import identify_from_log
 
-    log = _log(1.5 if quick else 10.0)
+    log = _log(1.1 if quick else 10.0)
     return _median_s(lambda: [identify_from_log(log, "n_rpm"), identify_from_log(log, "p_nozzle")],
                      1 if quick else 3)

@@ -232,3 +232,14 @@ def test_thrust_from_measured_rpm_and_nozzle_is_close():
     assert fit.thrust == "measured"
     for name in ("M11", "X_uu", "N_r"):
         assert fit.values[name] == pytest.approx(TRUE[name], rel=0.05), name
+
+
+def test_sign_bounds_are_reported_only_when_active(must_show_fit):
+    # The physical sign bounds (X_udot <= 0, i.e. m - X_udot >= m) are named only when active.
+    assert "X_u" not in must_show_fit.at_bound and "X_uu" not in must_show_fit.at_bound
+    # A log of a boat of 1500 kg without added mass, estimated with the paper's m = 3500 kg: the
+    # data ask for m - X_udot = 1500 < m, i.e. X_udot > 0; the bound holds it at 0 and says so.
+    light = P.with_(X_udot=0.0, m=1500.0)
+    log = make_fieldtest_log(FieldTestConfig.calm(minutes=2.5), np.random.default_rng(1), params=light)
+    fit = estimate_hull(log, si=False)
+    assert "X_udot" in fit.at_bound and fit.values["X_udot"] == pytest.approx(0.0, abs=1e-6)

@@ -516,8 +516,8 @@ def _estimate(log, params, current, thrust, n_starts, rng, si, wind) -> HullFit:
     for th, lo, hi, labels in ((th_u, lo_u, hi_u, ("X_udot", "X_u", "X_uu")),
                                (th_r, lo_r, hi_r, ("N_rdot", "N_r", "N_rr"))):
         for i, lab in enumerate(labels):  # a coefficient on its sign bound: its interval is one-sided
-            tol = 1e-6 * max(abs(lo[i]), 1.0)
-            if abs(th[i] - hi[i]) <= tol or abs(th[i] - lo[i]) <= tol:
+            near = lambda b: abs(th[i] - b) <= 1e-6 * max(abs(b), abs(th[i]), 1.0)  # noqa: E731
+            if near(hi[i]) or near(lo[i]):
                 at_bound.append(lab)
     est = params.with_(X_u=min(values["X_u"], 0.0), X_udot=min(values["X_udot"], 0.0), X_uu=min(values["X_uu"], 0.0),
                        N_r=min(values["N_r"], 0.0), N_rdot=min(values["N_rdot"], 0.0), N_rr=min(values["N_rr"], 0.0))

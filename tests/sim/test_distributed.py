@@ -55,7 +55,8 @@ def test_run_distributed_reaches_the_target_as_in_process(in_process, tmp_path):
     t0 = time.monotonic()
     s = run_distributed(short_scenario(), 0, tmp_path / "out", speed=SPEED, timeout_s=240)
     assert time.monotonic() - t0 < 240
-    assert (tmp_path / "out" / "summary.json").is_file()
+    for f in ("summary.json", "report.html", "mission.csv", "mission.mcap"):
+        assert (tmp_path / "out" / f).is_file(), f
     assert json.loads((tmp_path / "out" / "summary.json").read_text())["outcome"] == s["outcome"]
     assert set(SUMMARY_KEYS) <= set(s)
     assert in_process["outcome"] == "target_reached"
@@ -94,7 +95,7 @@ def test_killed_usv_restarts_rejoins_and_the_mission_completes(tmp_path):
     """The USV process is killed during the search and restarted after the AUV found the target:
     the AUV repeats the unacknowledged /target, the new USV process acknowledges it and drives there."""
     sc = short_scenario()
-    with DistributedRun(sc, 0, tmp_path / "out", speed=SPEED, lease_s=2.0) as run:
+    with DistributedRun(sc, 0, tmp_path / "out", speed=SPEED, lease_s=2.0, figures=False) as run:
         run.start_all()
         bus, seen = observer(run)
         try:
@@ -113,7 +114,9 @@ def test_killed_usv_restarts_rejoins_and_the_mission_completes(tmp_path):
             bus.close()
         run.stop()
         s = json.loads((tmp_path / "out" / "summary.json").read_text())
+        auv_log = run.log(AUV)
     assert s["outcome"] == "target_reached"
+    assert '"event": "peer_lost", "peer": "usv"' in auv_log  # the AUV reported the lost USV
     assert s["target_acked"]
     assert seen["target"] >= 3  # the unacknowledged /target was repeated (seen by the ground station)
 
@@ -124,3 +127,20 @@ def test_default_scenario_unmodified(tmp_path):
     ref = run_mission(sc, 0, record=False).summary
     s = run_distributed(sc, 0, tmp_path / "out")
     assert s["outcome"] == ref["outcome"] == "target_reached"
+
+
+def test_vehicle_and_world_commands_user_errors():
+    import subprocess
+    import sys
+
+    for args in (["vehicle", "usv", "--connect", "tcp/127.0.0.1:notaport"],
+                 ["vehicle", "auv"],  # no endpoint at all
+                 ["world", "--listen", "tls/127.0.0.1:1", "--tls-dir", "/nonexistent"],
+                 ["world", "--listen", "tcp/127.0.0.1:1", "--speed", "0"],
+                 ["vehicle", "usv", "--scenario", "no-such-scenario", "--listen", "tcp/127.0.0.1:1"]):
+        p = subprocess.run([sys.executable, "-m", "seatandem", *args], capture_output=True, text=True, timeout=60)
+        assert p.returncode == 2, (args, p.stderr)
+        assert p.stderr.strip().count("\n") == 0 and p.stderr.startswith("seatandem: error:"), p.stderr
+    for cmd in (["vehicle", "--help"], ["world", "--help"]):
+        p = subprocess.run([sys.executable, "-m", "seatandem", *cmd], capture_output=True, text=True, timeout=60)
+        assert p.returncode == 0 and "--connect" in p.stdout and "--json" in p.stdout

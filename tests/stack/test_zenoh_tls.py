@@ -164,3 +164,34 @@ def test_valid_certificate_with_wrong_name_cannot_inject_target(fleet_mesh, tmp_
         intruder_session.close()
         gcs_session.close()
         usv.close()
+
+
+def test_acl_holds_with_rmw_zenoh_keys(tmp_path):
+    """The same protection with rmw_zenoh's keys (<domain>/<source>/<topic>/<type>/<hash>)."""
+    from seatandem.stack.rmw_zenoh import RmwZenohScheme, topic_key
+
+    scheme = RmwZenohScheme(0)
+    fleet = make_fleet(tmp_path / "fleet", NAMES)
+    mesh = loopback_mesh(NAMES, fleet=fleet, acl_routes=EXCHANGE_ROUTES, scheme=scheme, lease_s=2.0)
+    usv = ZenohBus("usv", EXCHANGE_ROUTES, settings=mesh["usv"], scheme=scheme)
+    auv = ZenohBus("auv", EXCHANGE_ROUTES, settings=mesh["auv"], scheme=scheme)
+    gcs_session = open_session(mesh["gcs"])
+    try:
+        got = []
+        usv.subscribe("/target", m.Target, lambda t, x: got.append(x))
+        assert usv.wait_for_peers(["auv"], 10)
+        assert wait_until(lambda: len(list(usv.session.info.peers_zid())) == 2, timeout=10)
+        time.sleep(0.3)
+        name, data = ros2.encode(target(time.time(), north=666.0))
+        gcs_session.put(topic_key(0, "/auv/target", name), data,
+                        attachment=encode_attachment(1, time.time_ns(), b"\x09" * 16))
+        time.sleep(0.5)
+        usv.poll()
+        assert got == []
+        auv.publish("/target", target(time.time(), north=10.0))
+        assert wait_until(lambda: got, poll=(usv,))
+        assert [t.north for t in got] == [10.0]
+    finally:
+        gcs_session.close()
+        auv.close()
+        usv.close()

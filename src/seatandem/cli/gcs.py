@@ -31,7 +31,7 @@ import time
 from typing import Any
 
 from ._common import add_json, to_jsonable
-from .vehicle import add_network_options, network_settings
+from .vehicle import add_network_options, key_scheme, network_settings
 
 COMMANDS = ("abort", "hold", "resume")
 VEHICLES = ("usv", "auv", "all")
@@ -305,7 +305,7 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--duration must be > 0, got {args.duration}")
     sc = load_scenario(args.scenario)
     settings = network_settings("gcs", args)
-    bus = ZenohBus("gcs", fleet_routes(), settings=settings)
+    bus = ZenohBus("gcs", fleet_routes(), settings=settings, scheme=key_scheme(args))
     gs = None
     try:
         gs = GroundStation(bus, LocalNed(sc.origin.lat_deg, sc.origin.lon_deg),

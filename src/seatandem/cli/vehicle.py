@@ -20,6 +20,32 @@ def add_network_options(p: argparse.ArgumentParser, default_lease_s: float = 10.
                         "by certificate name; endpoints must then be tls/...")
     p.add_argument("--lease-s", type=float, default=default_lease_s,
                    help="Zenoh link lease [s]: a silent peer is declared lost after it (default %(default)s)")
+    p.add_argument("--rmw-zenoh", action="store_true",
+                   help="rmw_zenoh key expressions (<domain>/<vehicle>/<topic>/<type>/<RIHS01 hash>) and ROS graph "
+                        "liveliness tokens, so ROS 2 nodes on rmw_zenoh see the topics (default: seatandem/<vehicle>/<topic>)")
+    p.add_argument("--ros-domain-id", type=int, default=None,
+                   help="ROS_DOMAIN_ID for --rmw-zenoh (default: $ROS_DOMAIN_ID or 0)")
+
+
+def key_scheme(args: argparse.Namespace):
+    """The key scheme the options ask for (`stack.rmw_zenoh.NativeScheme` or `RmwZenohScheme`)."""
+    import os
+
+    from ..errors import ConfigError
+    from ..stack.rmw_zenoh import NativeScheme, RmwZenohScheme
+
+    if not getattr(args, "rmw_zenoh", False):
+        return NativeScheme()
+    dom = args.ros_domain_id
+    if dom is None:
+        try:
+            dom = int(os.environ.get("ROS_DOMAIN_ID", "0") or 0)
+        except ValueError:
+            raise ConfigError(f"ROS_DOMAIN_ID must be a number, got {os.environ.get('ROS_DOMAIN_ID')!r}") from None
+    try:
+        return RmwZenohScheme(dom)
+    except ValueError as exc:
+        raise ConfigError(f"--ros-domain-id: {exc}") from None
 
 
 def network_settings(name: str, args: argparse.Namespace):
@@ -35,7 +61,7 @@ def network_settings(name: str, args: argparse.Namespace):
         raise ConfigError("give at least one --listen or --connect endpoint (multicast scouting is off)")
     if not args.lease_s > 0:
         raise ConfigError(f"--lease-s must be > 0, got {args.lease_s}")
-    return session_settings(name, args.listen, args.connect, args.tls_dir, args.lease_s)
+    return session_settings(name, args.listen, args.connect, args.tls_dir, args.lease_s, scheme=key_scheme(args))
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -62,7 +88,7 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(to_jsonable(e)) if args.json else f"{args.name}: " + " ".join(f"{k}={v}" for k, v in e.items()))
         sys.stdout.flush()
 
-    rep = run_vehicle(args.name, sc, settings, max_wall_s=args.max_wall_s, on_event=on_event)
+    rep = run_vehicle(args.name, sc, settings, max_wall_s=args.max_wall_s, on_event=on_event, scheme=key_scheme(args))
     final = {"vehicle": args.name, "end_reason": rep["end_reason"], "sim_time_s": rep["sim_time_s"],
              "state": rep["mission"].get("state"), "transport": rep["transport"]}
     print(json.dumps(to_jsonable(final)) if args.json else " ".join(f"{k}={v}" for k, v in final.items()))

@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
 from ._common import add_json, dumps
-from .vehicle import add_network_options, network_settings
+from .vehicle import add_network_options, key_scheme, network_settings
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -19,7 +18,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--scenario", default="pyhajarvi", help="built-in scenario name or YAML file (default %(default)s)")
     p.add_argument("--seed", type=int, default=None, help="random seed (default: the scenario's)")
     p.add_argument("--speed", type=float, default=1.0, help="simulation speed / real time (default %(default)s)")
-    p.add_argument("--out", metavar="DIR", default=None, help="write DIR/summary.json (atomically)")
+    p.add_argument("--out", metavar="DIR", default=None,
+                   help="write DIR/summary.json, mission.csv, report.html and figures (all or nothing)")
+    p.add_argument("--log", action="store_true", help="also write DIR/mission.mcap (what the world's buses carry)")
+    p.add_argument("--no-figures", action="store_true", help="report.html without figures (faster)")
     p.add_argument("--wait-peers-s", type=float, default=60.0, help="how long to wait for both vehicles")
     p.add_argument("--max-wall-s", type=float, default=None, help="give up after this many seconds of wall time")
     add_network_options(p)
@@ -28,7 +30,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..io.atomic import atomic_file
     from ..sim.distributed import run_world
     from ..sim.scenario import load_scenario
     from ._common import to_jsonable
@@ -41,13 +42,33 @@ def run(args: argparse.Namespace) -> int:
             print(f"t={p['t']:7.1f} s  usv={p['usv']:<12s} auv={p['auv']:<12s} peers={','.join(p['peers'])}",
                   file=sys.stderr)
 
-    summary, _ = run_world(sc, args.seed, settings, speed=args.speed, wait_peers_s=args.wait_peers_s,
-                           max_wall_s=args.max_wall_s, progress=progress)
+    if args.log and not args.out:
+        from ..errors import ConfigError
+
+        raise ConfigError("--log needs --out DIR")
     if args.out:
         from pathlib import Path
 
-        with atomic_file(Path(args.out) / "summary.json") as f:
-            json.dump(to_jsonable(summary), f, indent=2)
+        from ..io.atomic import atomic_dir
+        from ..sim.distributed import write_outputs
+
+        with atomic_dir(Path(args.out)) as tmp:
+            logger = None
+            if args.log:
+                from ..io.mcap_log import McapLogger
+
+                logger = McapLogger(tmp / "mission.mcap")
+            try:
+                summary, result = run_world(sc, args.seed, settings, speed=args.speed, wait_peers_s=args.wait_peers_s,
+                                            max_wall_s=args.max_wall_s, progress=progress, logger=logger,
+                                            scheme=key_scheme(args))
+            finally:
+                if logger is not None:
+                    logger.close()
+            write_outputs(summary, result, tmp, figures=not args.no_figures)
+    else:
+        summary, _ = run_world(sc, args.seed, settings, speed=args.speed, wait_peers_s=args.wait_peers_s,
+                               max_wall_s=args.max_wall_s, progress=progress, scheme=key_scheme(args))
     if args.json:
         print(dumps(summary))
     else:

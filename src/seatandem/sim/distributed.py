@@ -105,7 +105,22 @@ def fleet_routes() -> tuple[Route, ...]:
         Route("/sim/report", USV, (WORLD,), RELIABLE, key="report"),
         Route("/sim/report", AUV, (WORLD,), RELIABLE, key="report"),
     ]
-    return tuple(routes)
+    types = _topic_types()
+    return tuple(r if r.msg_type is not None else replace(r, msg_type=types[r.topic]) for r in routes)
+
+
+def _topic_types() -> dict[str, type]:
+    from .. import messages as m
+    from ..stack.nodes import GuidanceStatus
+
+    return {"/usbl_fix": m.UsblFix, "/lidar_scan": m.LidarScan, "/usv_gps": m.GnssFix, "/usv_heading": m.Heading,
+            "/manual_joy": m.JoystickCommand, "/command": m.Command, "/sonar_beam": m.SonarBeam, "/depth": m.Depth,
+            "/attitude": m.Attitude, "/clock": m.MissionState, "/Joy_u": m.JoystickCommand,
+            "/Joy_r": m.JoystickCommand, "/usv/odometry": m.Odometry, "/usv/guidance_status": GuidanceStatus,
+            "/obstacles": m.ObstacleList, "/usv/active_path": m.Path, "/usv/path": m.Path,
+            "/rc_channel3": m.RcCommand, "/rc_channel4": m.RcCommand, "/rc_channel5": m.RcCommand,
+            "/odometry": m.Odometry, "/auv/guidance_status": GuidanceStatus, "/sonar_detections": m.Target,
+            "/path_coverage": m.Path, "/sim/report": m.MissionState}
 
 
 def world_side_routes(side: str) -> tuple[Route, ...]:
@@ -209,7 +224,8 @@ class _State:
 
 
 class _RemoteNode:
-    """A stand-in node of a remote stack: the attributes the world's result() reads, NaN if not reported."""
+    """A stand-in node of a remote stack: the attributes the world's result() reads, None if not reported
+    (so a figure of data that lives in the vehicle process, e.g. a LiDAR frame, is skipped)."""
 
     def __init__(self, attrs: dict | None = None) -> None:
         self._attrs = dict(attrs or {})
@@ -217,7 +233,7 @@ class _RemoteNode:
     def __getattr__(self, name: str) -> Any:
         if name.startswith("_"):
             raise AttributeError(name)
-        return self._attrs.get(name, math.nan)
+        return self._attrs.get(name)
 
 
 class _RemoteMission:
@@ -274,7 +290,7 @@ class RemoteStack:
 
 # --------------------------------------------------------------------------- vehicle process
 def run_vehicle(name: str, scenario, settings, *, max_wall_s: float | None = None, world_lost_exit_s: float = 30.0,
-                on_event: Callable[[dict], None] | None = None) -> dict:
+                on_event: Callable[[dict], None] | None = None, scheme=None) -> dict:
     """Run one vehicle's stack on Zenoh at the world's clock until the world ends (or disappears)."""
     from ..messages import MissionState
     from ..stack.nodes import build_auv_stack, build_usv_stack
@@ -289,7 +305,7 @@ def run_vehicle(name: str, scenario, settings, *, max_wall_s: float | None = Non
         if not math.isfinite(clock["t"]) or msg.stamp >= clock["t"]:
             clock["t"], clock["state"], clock["detail"] = msg.stamp, msg.state, msg.detail
 
-    bus = ZenohBus(name, fleet_routes(), settings=settings, clock=lambda: clock["t"],
+    bus = ZenohBus(name, fleet_routes(), settings=settings, clock=lambda: clock["t"], scheme=scheme,
                    on_peer=lambda e: emit({"event": e.kind, "peer": e.peer, "wall_time": e.wall_time}))
     try:
         stack = (build_usv_stack if name == USV else build_auv_stack)(scenario, bus)
@@ -353,11 +369,12 @@ def _remote_stacks():
 
 def run_world(scenario, seed: int | None, settings, *, speed: float = 1.0, wait_peers_s: float = 60.0,
               report_wait_s: float = 10.0, max_wall_s: float | None = None, actuator_timeout_s: float = 1.0,
-              progress: Callable[[dict], None] | None = None) -> tuple[dict, Any]:
+              progress: Callable[[dict], None] | None = None, logger=None, scheme=None) -> tuple[dict, Any]:
     """Run the simulated world in real time (x `speed`) with the vehicles over Zenoh.
 
     Returns (summary, MissionResult). The summary has the in-process run's keys plus
-    ``distributed`` and ``transport`` (per-participant counters).
+    ``distributed`` and ``transport`` (per-participant counters). `logger` (an
+    `io.mcap_log.McapLogger`) records every message the world's buses see and the truth.
     """
     import zenoh  # noqa: F401  (fail early if missing)
 
@@ -368,13 +385,14 @@ def run_world(scenario, seed: int | None, settings, *, speed: float = 1.0, wait_
         raise ConfigError(f"--speed must be > 0, got {speed}")
     sys.setswitchinterval(SWITCH_INTERVAL_S)
     with _remote_stacks() as R:
-        runner = R.MissionRunner(scenario, seed, record=True)
+        runner = R.MissionRunner(scenario, seed, record=True, logger=logger)
     session = open_session(settings)
     buses: list[ZenohBus] = []
     try:
         for side, local, announce in ((USV, runner.usv_bus, True), (AUV, runner.auv_bus, False)):
             buses.append(ZenohBus(WORLD, world_side_routes(side), session=session, local=local,
-                                  clock=lambda: runner.t, announce=announce))
+                                  clock=lambda: runner.t, announce=announce, scheme=scheme,
+                                  ros_graph=False if not announce else None))
         bu, ba = buses
         reports: dict[str, dict] = {}
 
@@ -452,6 +470,23 @@ def run_world(scenario, seed: int | None, settings, *, speed: float = 1.0, wait_
             session.close()
 
 
+def write_outputs(summary: dict, result, out: Path, figures: bool = True) -> None:
+    """summary.json, mission.csv, the figures and report.html, as `seatandem run` writes them."""
+    from ..cli._common import to_jsonable
+    from ..io.csv_export import export_series
+
+    export_series(result.series, out / "mission.csv")
+    (out / "summary.json").write_text(json.dumps(to_jsonable(summary), indent=2) + "\n", encoding="utf-8")
+    figs: dict = {}
+    if figures:
+        from ..report import mission_figures
+
+        figs = mission_figures(result, out)
+    from ..report import mission_html
+
+    mission_html(summary, figs, out, out / "report.html")
+
+
 def _actuator_watchdog(runner, timeout_s: float) -> None:
     """Neutral actuators when a vehicle's commands stop (its process died, the link is down).
 
@@ -504,7 +539,8 @@ class DistributedRun:
 
     def __init__(self, scenario, seed: int | None, out_dir: str | os.PathLike, *, speed: float = 1.0,
                  secure: bool = True, lease_s: float = 10.0, python: str | None = None,
-                 extra_env: dict | None = None, log_dir: str | os.PathLike | None = None) -> None:
+                 extra_env: dict | None = None, log_dir: str | os.PathLike | None = None,
+                 figures: bool = True, mcap: bool = False, rmw_zenoh: bool = False) -> None:
         from ..stack.zenoh_config import endpoint, free_port
 
         self._tmp = tempfile.TemporaryDirectory(prefix="seatandem-dist-")
@@ -514,6 +550,7 @@ class DistributedRun:
         self.out_dir = Path(out_dir)
         self.speed = speed
         self.lease_s = lease_s
+        self.figures, self.mcap, self.rmw_zenoh = figures, mcap, rmw_zenoh
         self.python = python or sys.executable
         self.tls_dir = None
         if secure:
@@ -535,8 +572,12 @@ class DistributedRun:
             common += ["--connect", e]
         if self.tls_dir is not None:
             common += ["--tls-dir", str(self.tls_dir)]
+        if self.rmw_zenoh:
+            common += ["--rmw-zenoh"]
         if name == WORLD:
             out = ["world", *common, "--speed", str(self.speed), "--out", str(self.out_dir), "--json"]
+            out += [] if self.figures else ["--no-figures"]
+            out += ["--log"] if self.mcap else []
             if self.seed is not None:
                 out += ["--seed", str(self.seed)]
             return out
@@ -606,8 +647,13 @@ class DistributedRun:
 
 
 def run_distributed(scenario, seed: int | None, out_dir: str | os.PathLike, *, speed: float = 1.0,
-                    secure: bool = True, lease_s: float = 10.0, timeout_s: float | None = None) -> dict:
+                    secure: bool = True, lease_s: float = 10.0, timeout_s: float | None = None,
+                    figures: bool = True, mcap: bool = True) -> dict:
     """Run the mission as three processes on loopback; returns (and the world writes) summary.json.
+
+    The world also writes mission.csv, report.html with the figures and (``mcap``) mission.mcap:
+    every topic the world's buses carry (sensors, actuators, what the vehicles route to it) and
+    the ground truth.
 
     `scenario` is a `Scenario`, a built-in name or a YAML path. `timeout_s` bounds the wall time
     (default: the scenario's max duration / speed + 120 s). Every process is stopped at the end.
@@ -618,7 +664,8 @@ def run_distributed(scenario, seed: int | None, out_dir: str | os.PathLike, *, s
     if timeout_s is None:
         timeout_s = sc.time.max_duration_s / speed + 120.0
     out_dir = Path(out_dir)
-    with DistributedRun(sc, seed, out_dir, speed=speed, secure=secure, lease_s=lease_s) as run:
+    with DistributedRun(sc, seed, out_dir, speed=speed, secure=secure, lease_s=lease_s, figures=figures,
+                        mcap=mcap) as run:
         run.start_all()
         try:
             rc = run.wait_world(timeout_s)

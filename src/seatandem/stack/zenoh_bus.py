@@ -105,6 +105,7 @@ class Route:
     key: str | None = None
     sink_topic: str | None = None
     full_type: bool = False  # encode the seatandem type, not the ROS scalar of a paper topic (/Joy_u, ...)
+    msg_type: type | None = None  # the message class the topic carries; anything else is malformed
 
     def __post_init__(self) -> None:
         if not self.topic or not self.source:
@@ -508,7 +509,7 @@ class ZenohBus:
                 if self._ros_graph and (route.source, route.key_suffix) not in self._ros_subs:
                     self._ros_subs.add((route.source, route.key_suffix))
                     self._declare_ros_entity("MS", route, ros_type, route.qos)
-                want = self._types.get(topic)
+                want = route.msg_type or self._types.get(topic)
                 if want is not None and not isinstance(msg, want):
                     raise ProtocolError(f"{topic}: got {type(msg).__name__}, expected {want.__name__}")
             except Exception as exc:
@@ -613,13 +614,19 @@ class ZenohBus:
         self.close()
 
 
+def _exchange_routes() -> tuple[Route, ...]:
+    from ..messages import Command, GnssFix, Heading, MissionState, Target, TargetAck
+
+    return (
+        Route("/target", "auv", ("usv", "gcs"), RELIABLE, msg_type=Target),
+        Route("/target_ack", "usv", ("auv", "gcs"), RELIABLE, msg_type=TargetAck),
+        Route("/usv_gps", "usv", ("auv", "gcs"), STATE, msg_type=GnssFix),
+        Route("/usv_heading", "usv", ("auv", "gcs"), STATE, msg_type=Heading),
+        Route("/usv/mission_state", "usv", ("gcs",), RELIABLE, key="mission_state", msg_type=MissionState),
+        Route("/auv/mission_state", "auv", ("usv", "gcs"), RELIABLE, key="mission_state", msg_type=MissionState),
+        Route("/command", "gcs", ("usv", "auv"), RELIABLE, msg_type=Command),
+    )
+
+
 #: Between the vehicles: the paper's three topics, the acknowledgement, states and commands.
-EXCHANGE_ROUTES: tuple[Route, ...] = (
-    Route("/target", "auv", ("usv", "gcs"), RELIABLE),
-    Route("/target_ack", "usv", ("auv", "gcs"), RELIABLE),
-    Route("/usv_gps", "usv", ("auv", "gcs"), STATE),
-    Route("/usv_heading", "usv", ("auv", "gcs"), STATE),
-    Route("/usv/mission_state", "usv", ("gcs",), RELIABLE, key="mission_state"),
-    Route("/auv/mission_state", "auv", ("usv", "gcs"), RELIABLE, key="mission_state"),
-    Route("/command", "gcs", ("usv", "auv"), RELIABLE),
-)
+EXCHANGE_ROUTES: tuple[Route, ...] = _exchange_routes()

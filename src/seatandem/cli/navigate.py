@@ -51,19 +51,19 @@ def parse_seeds(text: str) -> list[int]:
     from ..errors import ConfigError
 
     seeds: list[int] = []
-    try:
-        for part in text.split(","):
-            part = part.strip()
-            if "-" in part[1:]:
-                a, b = part.split("-", 1) if not part.startswith("-") else (part, "")
-                lo, hi = int(a), int(b)
-                if hi < lo:
-                    raise ConfigError(f"--seeds range {part!r} goes backwards")
-                seeds.extend(range(lo, hi + 1))
-            else:
-                seeds.append(int(part))
-    except ValueError:
-        raise ConfigError(f"--seeds takes '0-9' or '0,3,7' (non-negative integers), got {text!r}") from None
+    for part in text.split(","):
+        part = part.strip()
+        lo_hi = part.split("-", 1) if "-" in part[1:] else [part]
+        try:
+            nums = [int(a) for a in lo_hi]
+        except ValueError:
+            raise ConfigError(f"--seeds takes '0-9' or '0,3,7' (non-negative integers), got {text!r}") from None
+        if len(nums) == 2:
+            if nums[1] < nums[0]:
+                raise ConfigError(f"--seeds range {part!r} goes backwards")
+            seeds.extend(range(nums[0], nums[1] + 1))
+        else:
+            seeds.append(nums[0])
     if not seeds or any(s < 0 for s in seeds):
         raise ConfigError(f"--seeds takes non-negative integers, got {text!r}")
     if len(seeds) > 1000:

@@ -31,7 +31,7 @@ usv:
   waypoint_spacing_m: 10.0      # Section 3.2.3
   acceptance_radius_m: 5.0      # < spacing (the paper's 2 L = 16 m cannot work with 10 m spacing)
   lookahead_m: 8.0
-  speed_mps: 1.5
+  speed_mps: 2.0
   standoff_m: 5.0
   safety_margin_m: 3.0
   arrival_tolerance_m: 2.0

@@ -26,5 +26,5 @@ usv:
   start: {north_m: 14.0, east_m: 2.0, heading_deg: 30.0}
   guidance_law: ilos
   guidance_gain: 1.0
-  speed_mps: 1.8
+  speed_mps: 2.0
 expect: {outcome: target_reached}

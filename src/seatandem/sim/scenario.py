@@ -163,7 +163,7 @@ class UsvCfg(_M):
     waypoint_spacing_m: PosFloat = 10.0
     acceptance_radius_m: PosFloat = 5.0
     lookahead_m: PosFloat = 8.0
-    speed_mps: PosFloat = 1.5
+    speed_mps: PosFloat = 2.0
     standoff_m: NonNeg = 5.0
     guidance_law: Literal["proportional", "integral", "ilos", "alos"] = "proportional"
     guidance_gain: NonNeg = 0.0

@@ -43,7 +43,8 @@ from ..errors import ConfigError
 from ..frames import ssa
 from ..geodesy import LocalNed
 from ..messages import (Attitude, Command, Depth, GnssFix, Heading, HeadingCommand, JoystickCommand, LidarScan,
-                        MissionState, ObstacleList, Odometry, Path, RcCommand, SonarBeam, Target, TargetAck, UsblFix)
+                        MissionState, Obstacle, ObstacleList, Odometry, Path, RcCommand, SonarBeam, Target, TargetAck,
+                        UsblFix)
 
 __all__ = ["GuidanceStatus", "BaseNode", "VehicleStack", "build_auv_stack", "build_usv_stack", "AUV_TOPICS",
            "USV_TOPICS"]
@@ -424,22 +425,26 @@ class UsvGuidanceNode(BaseNode):
 
     name = "guidance"
     inputs = {"/usv/path": Path, "/usv/odometry": Odometry, "/obstacles": ObstacleList,
-              "/usv/mission_state": MissionState}
+              "/usv/mission_state": MissionState, "/target": Target}
     outputs = {"/usv/heading_cmd": HeadingCommand, "/usv/guidance_status": GuidanceStatus, "/usv/active_path": Path}
+    #: LiDAR obstacles this close to the /target estimate are the target itself (the buoy's freeboard): the USV
+    #: holds a stand-off from it instead of planning around it
+    target_clear_m = 2.0
     period = 0.1
 
     def __init__(self, lookahead_m, acceptance_radius_m, law, gain, speed_mps, planner, stop_decel_mps2=0.05,
-                 obstacle_memory_s: float = 30.0) -> None:
+                 obstacle_memory_s: float = 60.0) -> None:
         self.la, self.R, self.law, self.gain, self.speed = lookahead_m, acceptance_radius_m, law, gain, speed_mps
         self.planner = planner
         self.decel = stop_decel_mps2
-        self.min_speed = min(1.0, speed_mps)
+        self.min_speed = min(1.2, speed_mps)
         self.los = None
         self.path = None
         self._t = None
         self.replans = 0
         self.memory_s = obstacle_memory_s
-        self._obs: dict = {}  # merged obstacle memory: key -> (Obstacle, last seen)
+        self._obs: dict = {}  # obstacle memory: id -> ((n_min, n_max, e_min, e_max), last seen)
+        self._next_id = 0
         self._last_obs_msg = None
 
     def _gains(self):
@@ -455,17 +460,39 @@ class UsvGuidanceNode(BaseNode):
         self.active = wps
 
     def _obstacles(self, t, msg):
+        """A stable obstacle memory: a LiDAR box joins the remembered obstacle it overlaps (or whose centre
+        is within 2 m) and grows it to the union; boxes not seen for ``memory_s`` are forgotten. The set
+        given to the avoidance planner then changes only when an obstacle appears or vanishes."""
         if msg is not None and msg is not self._last_obs_msg:
             self._last_obs_msg = msg
+            mem = self._obs
             for o in msg.obstacles:
-                key = (round(o.north / 2.0), round(o.east / 2.0))
-                self._obs[key] = (o, t)
+                lo_n, hi_n = o.north - o.half_north_m, o.north + o.half_north_m
+                lo_e, hi_e = o.east - o.half_east_m, o.east + o.half_east_m
+                hit = None
+                for k, (box, _) in mem.items():
+                    if (lo_n <= box[1] + 0.5 and box[0] - 0.5 <= hi_n and lo_e <= box[3] + 0.5 and box[2] - 0.5 <= hi_e) \
+                            or math.hypot(o.north - (box[0] + box[1]) / 2, o.east - (box[2] + box[3]) / 2) < 2.0:
+                        hit = k
+                        break
+                if hit is None:
+                    self._next_id += 1
+                    mem[self._next_id] = ((lo_n, hi_n, lo_e, hi_e), t)
+                else:
+                    b = mem[hit][0]
+                    mem[hit] = ((min(b[0], lo_n), max(b[1], hi_n), min(b[2], lo_e), max(b[3], hi_e)), t)
         self._obs = {k: v for k, v in self._obs.items() if t - v[1] <= self.memory_s}
-        return [v[0] for v in self._obs.values()]
+        return [Obstacle(t, "ned", (b[0] + b[1]) / 2, (b[2] + b[3]) / 2, (b[1] - b[0]) / 2, (b[3] - b[2]) / 2, k)
+                for k, (b, _) in sorted(self._obs.items())]
 
     def step(self, t, inputs):
         path, odo, ms = inputs["/usv/path"], inputs["/usv/odometry"], inputs["/usv/mission_state"]
         obs = self._obstacles(t, inputs["/obstacles"])
+        tg = inputs["/target"]
+        if tg is not None and obs:
+            c = self.target_clear_m
+            obs = [o for o in obs if not (abs(o.north - tg.north) <= o.half_north_m + c
+                                          and abs(o.east - tg.east) <= o.half_east_m + c)]
         if path is None or odo is None:
             return {}
         out: dict[str, Any] = {}

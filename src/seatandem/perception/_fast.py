@@ -33,6 +33,7 @@ def localize_kernel(pts, poses, per_point, merge_d, gap_tol, split_d, min_points
         ned[m, 1] = poses[p, 1] + s * x - c * y
         idx[m] = k
         m += 1
+    sin_l, cos_l = math.sin(split_angle), math.cos(split_angle)
     # groups of consecutive valid points (Algorithm 2, line 3)
     start = np.empty(m, np.int64)
     end = np.empty(m, np.int64)
@@ -49,11 +50,14 @@ def localize_kernel(pts, poses, per_point, merge_d, gap_tol, split_d, min_points
                 if split_angle > 0:  # adaptive breakpoint (see detection.group_points)
                     ax, ay = pts[idx[q - 1], 0] - sx, pts[idx[q - 1], 1] - sy
                     bx, by = pts[idx[q], 0] - sx, pts[idx[q], 1] - sy
-                    dphi = abs(math.atan2(ax * by - ay * bx, ax * bx + ay * by))
-                    if dphi < split_angle:
-                        thr = math.sqrt(ax * ax + ay * ay) * math.sin(dphi) / math.sin(split_angle - dphi) + split_d
-                    else:
-                        thr = -1.0
+                    ra = math.sqrt(ax * ax + ay * ay)
+                    rab = ra * math.sqrt(bx * bx + by * by)
+                    thr = -1.0
+                    if rab > 0:
+                        sphi = abs(ax * by - ay * bx) / rab  # sin and cos of the angle between them
+                        cphi = (ax * bx + ay * by) / rab
+                        if cphi > cos_l:  # dphi < lambda: r sin(dphi) / sin(lambda - dphi) + c
+                            thr = ra * sphi / (sin_l * cphi - cos_l * sphi) + split_d
                 if math.sqrt(dn * dn + de * de) > thr:
                     new = True
         if new:

@@ -287,6 +287,14 @@ def localize_targets(points_xy: ArrayLike, pose: ArrayLike, merge_distance_m: fl
     if not (isinstance(merge_distance_m, (int, float)) and merge_distance_m > 0):
         raise InputError(f"localize_targets: merge_distance_m must be > 0, got {merge_distance_m!r}")
     p, q = _check_points_pose(points_xy, pose)
+    return _localize_fast(p, q, merge_distance_m, gap_tolerance, split_distance_m, min_points, split_angle,
+                          sensor_xy, stamp, frame_id)
+
+
+def _localize_fast(p: NDArray, q: NDArray, merge_distance_m: float, gap_tolerance: int, split_distance_m: float,
+                   min_points: int, split_angle: float, sensor_xy: tuple[float, float], stamp: float,
+                   frame_id: str) -> list[Target]:
+    """The numba path of `localize_targets` on validated arrays (p (n, 2) float, q (3,) or (n, 3))."""
     from ._fast import localize_kernel
 
     out = localize_kernel(np.ascontiguousarray(p), np.ascontiguousarray(q.reshape(-1, 3)), q.ndim == 2,

@@ -29,7 +29,7 @@ from ..errors import InputError
 from ..messages import LidarScan, Obstacle, ObstacleList, Target
 from .config import DetectionConfig
 from .confirmation import TargetConfirmer
-from .detection import _merge_labels, group_points, localize_targets
+from .detection import _localize_fast, _merge_labels, group_points
 from .sonar import pose_tuple
 
 __all__ = ["check_scan", "select_echo", "scan_points_3d", "lidar_points_2d", "stack_layers",
@@ -130,13 +130,14 @@ def stack_layers(scans: list[LidarScan], poses: list, cfg: DetectionConfig,
         return np.zeros((0, 2)), np.zeros(3)
     if len(poses) != len(scans):
         raise InputError(f"lidar: {len(scans)} telegrams but {len(poses)} poses")
-    pt = [pose_tuple(p) for p in poses]
-    same_pose = all(p == pt[0] for p in pt)
-    n = np.asarray(scans[0].ranges_m).shape[-1]
-    a0, da = float(scans[0].angle_min), float(scans[0].angle_increment)
+    p0 = pose_tuple(poses[0])
+    pt = [p0 if p is poses[0] else pose_tuple(p) for p in poses]
+    same_pose = all(p == p0 for p in pt)
+    shp = np.shape(scans[0].ranges_m)
+    n = shp[-1] if shp else 0
+    a0, da = scans[0].angle_min, scans[0].angle_increment
     gap = cfg.gap_tolerance + 1
-    uniform = all(np.asarray(s.ranges_m).shape == np.asarray(scans[0].ranges_m).shape
-                  and s.angle_min == a0 and s.angle_increment == da for s in scans)
+    uniform = all(np.shape(s.ranges_m) == shp and s.angle_min == a0 and s.angle_increment == da for s in scans)
     if not uniform:
         sep = np.full((gap, 2), np.nan)
         pts, ps = [], []
@@ -146,20 +147,20 @@ def stack_layers(scans: list[LidarScan], poses: list, cfg: DetectionConfig,
             ps.append(np.broadcast_to(np.asarray(p), (xy.shape[0] + gap, 3)))
         return np.concatenate(pts), (np.asarray(pt[0]) if same_pose else np.concatenate(ps))
     try:
-        R = np.stack([np.asarray(s.ranges_m, dtype=float).reshape(-1, n) for s in scans], 1)  # (e, L, n)
+        R = np.stack([s.ranges_m for s in scans], -2).astype(float, copy=False).reshape(-1, len(scans), n)  # (e, L, n)
+        elev = tuple(float(s.elevation) for s in scans)
         for s in scans:
-            if np.shape(s.rssi) != np.shape(s.ranges_m):
-                raise InputError(f"lidar scan: rssi shape {np.shape(s.rssi)} differs from ranges shape "
-                                 f"{np.shape(s.ranges_m)}")
-            if not (math.isfinite(float(s.elevation))):
-                raise InputError("lidar scan: elevation must be finite")
+            if np.shape(s.rssi) != shp:
+                raise InputError(f"lidar scan: rssi shape {np.shape(s.rssi)} differs from ranges shape {shp}")
+        if not all(math.isfinite(e) for e in elev):
+            raise InputError("lidar scan: elevation must be finite")
     except (TypeError, ValueError, AttributeError) as exc:
         if isinstance(exc, InputError):
             raise
         raise InputError(f"lidar scan: malformed telegram ({exc})") from None
     if n == 0:
         raise InputError("lidar scan: no points")
-    trig = _trig(a0, da, n, tuple(float(s.elevation) for s in scans))
+    trig = _trig(float(a0), float(da), n, elev)
     if cfg.lidar_rssi_min > 0:  # numpy path with the RSSI gate
         rs = np.stack([np.asarray(s.rssi, dtype=float).reshape(-1, n) for s in scans], 1)
         if (R < 0).any() or np.isinf(R).any():
@@ -203,10 +204,9 @@ def lidar_targets(scans: list[LidarScan], poses: list, cfg: DetectionConfig | No
     if pts.shape[0] == 0:
         return []
     st = float(stamp if stamp is not None else max(s.stamp for s in scans))
-    return localize_targets(pts, ps, cfg.merge_distance_m, gap_tolerance=cfg.gap_tolerance,
-                            split_distance_m=cfg.lidar_split_distance_m, min_points=cfg.lidar_min_points,
-                            split_angle=math.radians(cfg.lidar_split_angle_deg), sensor_xy=_arm(mount),
-                            stamp=st)
+    # the points come from stack_layers (finite or NaN rows, validated poses): skip the re-check
+    return _localize_fast(pts, ps, cfg.merge_distance_m, cfg.gap_tolerance, cfg.lidar_split_distance_m,
+                          cfg.lidar_min_points, math.radians(cfg.lidar_split_angle_deg), _arm(mount), st, "ned")
 
 
 def lidar_obstacles(scans: list[LidarScan], poses: list, cfg: DetectionConfig | None = None,

@@ -362,3 +362,33 @@ def test_scattered_outliers_never_trigger_a_relock():
     assert f.stats["relocks"] == 0 and f.stats["outliers_rejected"] == 6
     err = np.hypot(o[:, 1] - o[:, 3], o[:, 2] - o[:, 4])
     assert err[o[:, 0] > 60].max() < 1.0
+
+
+# ------------------------------------------------------------------------------ property tests
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+_f = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.floats(-1e3, 1e3))
+_STEADY = None
+
+
+@settings(max_examples=150, deadline=None)
+@given(dt=st.floats(-10, 10), n=_f, e=_f, c00=_f, c01=_f, c11=_f)
+def test_any_usbl_input_keeps_the_filter_finite(dt, n, e, c00, c01, c11):
+    """Whatever arrives, the filter either fuses it or counts it, and its state stays finite and P symmetric."""
+    global _STEADY
+    if _STEADY is None:
+        _STEADY = run_synthetic(duration=20.0)[0]
+    import copy
+
+    f = copy.deepcopy(_STEADY)
+    cov = np.full((6, 6), np.nan)
+    cov[0, 0], cov[0, 1], cov[1, 0], cov[1, 1] = c00, c01, c01, c11
+    before = sum(f.stats.values())
+    f.on_usbl(Odometry(f.t + dt, "ned", n, e, covariance=cov))
+    for _ in range(15):  # past future_tol_s: a fix queued for its time has been dealt with
+        o = f.step(f.t + 0.1)
+    assert sum(f.stats.values()) == before + 1 or f.stats["relocks"] > 0
+    assert np.all(np.isfinite(f.x)) and np.all(np.isfinite(f.P))
+    np.testing.assert_allclose(f.P, f.P.T, atol=1e-9)
+    assert math.isfinite(o.north) and math.isfinite(o.east)

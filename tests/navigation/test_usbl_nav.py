@@ -206,3 +206,28 @@ def test_params_validation_names_the_field():
         UsblNavParams(range_noise_m=-1.0)
     with pytest.raises(ConfigError, match="lever_arm_m"):
         UsblMount(lever_arm_m=(0.0, float("nan"), 0.0))
+
+
+# ------------------------------------------------------------------------------ property tests
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+_any_float = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.floats(-1e4, 1e4))
+
+
+@settings(max_examples=200, deadline=None)
+@given(r=_any_float, az=_any_float, el=_any_float, tm=_any_float, fit=_any_float,
+       rv=st.booleans(), uv=st.booleans())
+def test_any_fix_gives_a_finite_position_or_a_counted_rejection(r, az, el, tm, fit, rv, uv):
+    nav = _nav()
+    _feed_usv(nav, 90.0)
+    nav.on_depth(Depth(10.0, "auv", 1.5))
+    stamp = tm + 0.1 if math.isfinite(tm) else tm
+    out = nav.on_fix(UsblFix(stamp, "usv/usbl", 1, range_m=r, azimuth=az, elevation=el, fit_error=fit,
+                             range_valid=rv, usbl_valid=uv, measurement_time=tm))
+    if out is None:
+        assert sum(nav.rejected.values()) == 1 and nav.accepted == 0
+    else:
+        assert all(math.isfinite(v) for v in (out.north, out.east, out.down, out.stamp))
+        assert np.all(np.isfinite(out.covariance[:3, :3]))
+        assert rv and uv and r >= 0 and abs(el) <= math.pi / 2 + 1e-12

@@ -71,7 +71,7 @@ def test_missing_column_and_joystick_range(tmp_path, small_log):
         read_csv_log(_write(tmp_path, cols, "c.csv"))
 
 
-def _write_mcap(path, log, encoding="cdr", odom_topic="/usv/odometry", skip=()):
+def _write_mcap(path, log, encoding="cdr", odom_topic="/usv/odometry", skip=(), stamps=None):
     from mcap.writer import Writer
 
     from seatandem.io import ros2
@@ -92,12 +92,12 @@ def _write_mcap(path, log, encoding="cdr", odom_topic="/usv/odometry", skip=()):
             return chans[topic]
 
         for i in range(log.n):
-            ns = int(round(log.t[i] * 1e9))
+            ns = int(round((log.t[i] if stamps is None else stamps[i]) * 1e9))
             msgs = [("/Joy_u", m.JoystickCommand(log.t[i], "", log.joy_u[i], np.nan), {"data": log.joy_u[i]}),
                     ("/Joy_r", m.JoystickCommand(log.t[i], "", np.nan, log.joy_r[i]), {"data": log.joy_r[i]}),
-                    (odom_topic, m.Odometry(log.t[i], "ned", log.north[i], log.east[i], 0.0, 0.0, 0.0, log.yaw[i],
+                    (odom_topic, m.Odometry(ns * 1e-9, "ned", log.north[i], log.east[i], 0.0, 0.0, 0.0, log.yaw[i],
                                             log.u[i], log.v[i], 0.0, log.r[i]),
-                     {"stamp": log.t[i], "u": log.u[i], "v": log.v[i], "r": log.r[i], "yaw": log.yaw[i],
+                     {"stamp": ns * 1e-9, "u": log.u[i], "v": log.v[i], "r": log.r[i], "yaw": log.yaw[i],
                       "north": log.north[i], "east": log.east[i]})]
             if encoding == "json":  # optional device topics, as plain {"data": x}
                 msgs += [("/usv/n_rpm", None, {"data": log.n_rpm[i]}), ("/usv/p_nozzle", None, {"data": log.p_nozzle[i]})]
@@ -126,6 +126,19 @@ def test_mcap_adapter_reads_joystick_and_odometry(tmp_path, small_log, encoding)
         assert np.allclose(log.n_rpm, small_log.n_rpm) and np.allclose(log.p_nozzle, small_log.p_nozzle)
     else:
         assert np.all(np.isnan(log.n_rpm))  # not logged: only usv3dof (not the rpm TF) can run
+
+
+def test_mcap_jittered_stamps_are_resampled(tmp_path, small_log):
+    # Recorded stamps jitter (+-20 % of the 0.1 s period here): resampled onto the uniform grid.
+    rng = np.random.default_rng(0)
+    stamps = small_log.t + rng.uniform(-0.02, 0.02, small_log.n)
+    p = tmp_path / "jitter.mcap"
+    _write_mcap(p, small_log, "json", stamps=stamps)
+    log = read_mcap_log(p)
+    assert np.allclose(np.diff(log.t), np.median(np.diff(stamps)), rtol=1e-6)
+    assert abs(log.dt - 0.1) < 2e-3
+    # Interpolation error on a smooth signal sampled 20 % off-grid is small against the 0.05 noise.
+    assert np.sqrt(np.mean((log.u - np.interp(log.t, small_log.t, small_log.u)) ** 2)) < 0.05
 
 
 def test_mcap_missing_topics_are_named(tmp_path, small_log):

@@ -18,8 +18,9 @@ MCAP adapter (`read_mcap_log`): the paper's topics /Joy_u and /Joy_r (std_msgs/F
 by the MCAP log time) and the USV's odometry (nav_msgs/Odometry, decoded to NED/FRD by
 `seatandem.io.ros2`) on one of `ODOMETRY_TOPICS`; optional /n_rpm and /p_nozzle scalars. ROS 2 CDR
 (`ros2msg` schemas) and JSON-encoded channels (objects with the seatandem field names, or
-{"data": x} for the scalars) are read. The odometry stamps are the time base; the joystick is
-held (ZOH) from its last message.
+{"data": x} for the scalars) are read. The odometry stamps are the time base: they may jitter
+(up to +-50 % of the median period; longer steps are gaps, an error), and are resampled onto the
+uniform grid of the median period; the joystick is held (ZOH) from its last message.
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ JOY_TOPICS = ("/Joy_u", "/Joy_r")
 RPM_TOPICS = ("/usv/n_rpm", "/n_rpm")
 NOZZLE_TOPICS = ("/usv/p_nozzle", "/p_nozzle")
 GAP_FACTOR = 1.5  # a step longer than 1.5 median steps is a gap
-JITTER_TOL = 0.05  # steps within +-5 % of the median are resampled onto the uniform grid
+JITTER_TOL = 0.05  # CSV: every step within +-5 % of the median (the simulate-usv log is uniform)
 
 
 @dataclass(frozen=True)
@@ -90,7 +91,7 @@ class UsvLog:
                       extra={k: v[start:stop] for k, v in self.extra.items()})
 
 
-def check_time_grid(t: NDArray, path: str, line_offset: int = 2) -> None:
+def check_time_grid(t: NDArray, path: str, line_offset: int = 2, jitter_tol: float = JITTER_TOL) -> None:
     """Uniform sampling: strictly increasing, no duplicated stamps, no gaps (InputError naming the line)."""
     if t.size < 3:
         raise InputError(f"{path}: only {t.size} rows: a log for estimation needs many more")
@@ -112,8 +113,8 @@ def check_time_grid(t: NDArray, path: str, line_offset: int = 2) -> None:
         raise InputError(f"{path}: line {k + 1 + line_offset}, column t: gap of {d[k]:g} s in the log "
                          f"(from t = {t[k]:g} s to {t[k + 1]:g} s; the sample period is {med:g} s). "
                          f"Estimation needs a gap-free log: cut the log at the gap")
-    if np.any(np.abs(d - med) > JITTER_TOL * med):
-        k = int(np.nonzero(np.abs(d - med) > JITTER_TOL * med)[0][0])
+    if np.any(np.abs(d - med) > jitter_tol * med):
+        k = int(np.nonzero(np.abs(d - med) > jitter_tol * med)[0][0])
         raise InputError(f"{path}: line {k + 1 + line_offset}, column t: irregular sampling ({d[k]:g} s step, "
                          f"the sample period is {med:g} s); resample the log to a uniform grid first")
 
@@ -208,6 +209,9 @@ def read_mcap_log(path: str | os.PathLike) -> UsvLog:
     odo = series[odom_topic]
     t = np.array([(_get(o, "stamp") if math.isfinite(_get(o, "stamp")) else lt) for lt, o in odo])
     cols = {name: np.array([_get(o, name) for _, o in odo]) for name in ("u", "v", "r", "north", "east", "yaw")}
+    order = np.argsort(t, kind="stable")  # header stamps, not necessarily in log-time order
+    t = t[order]
+    cols = {k: v[order] for k, v in cols.items()}
     tju, ju = scalar("/Joy_u", "joy_u")
     tjr, jr = scalar("/Joy_r", "joy_r")
     start = max(tju[0], tjr[0])
@@ -230,11 +234,20 @@ def read_mcap_log(path: str | os.PathLike) -> UsvLog:
         if bad.size:
             raise InputError(f"{p}: topic {odom_topic}, message {int(bad[0]) + 1}: field {name} is NaN "
                              f"(the odometry must carry the body velocities u, r and the heading)")
-    check_time_grid(t, f"{p} ({odom_topic})", line_offset=1)
+    # Recorded stamps jitter: no gaps (> 1.5 periods) or repeats allowed, then resample onto the
+    # uniform grid of the median period (linear in the velocities and the unwrapped heading).
+    check_time_grid(t, f"{p} ({odom_topic})", line_offset=1, jitter_tol=0.5)
     for name in ("v", "north", "east"):
         cols[name] = np.where(np.isfinite(cols[name]), cols[name], 0.0)
-    return UsvLog(str(p), t, hold(tju, ju), hold(tjr, jr), n_rpm, p_noz, cols["u"], cols["v"], cols["r"],
-                  cols["north"], cols["east"], cols["yaw"])
+    dt = float(np.median(np.diff(t)))
+    tu = t[0] + np.arange(int(np.floor((t[-1] - t[0]) / dt + 1e-6)) + 1) * dt
+    res = {k: np.interp(tu, t, np.unwrap(v) if k == "yaw" else v) for k, v in cols.items()}
+    res["yaw"] = (res["yaw"] + np.pi) % (2 * np.pi) - np.pi
+    t_raw, t = t, tu
+    n_rpm = np.interp(tu, t_raw, n_rpm)
+    p_noz = np.interp(tu, t_raw, p_noz)
+    return UsvLog(str(p), t, hold(tju, ju), hold(tjr, jr), n_rpm, p_noz, res["u"], res["v"], res["r"],
+                  res["north"], res["east"], res["yaw"])
 
 
 def read_log(path: str | os.PathLike) -> UsvLog:

@@ -97,23 +97,15 @@ def _sweep(seeds):
     return failures, clearances
 
 
-#: Known failures of the default sweep (seed, obstacles, hull clearance [m], reached): obstacles
-#: seen late (60 m LiDAR range) force a re-plan the 15 m-radius boat cannot follow exactly.
-KNOWN_FAILURES = {22, 64, 86}
-
-
 def test_avoidance_sweep_default_suite():
     # The issue: >= 100 seeded layouts with 1-5 obstacles between start and target, >= 2 m hull
     # clearance from every obstacle and the target reached in >= 98 %; failures listed by seed.
-    # Measured: 97/100 (short of the 98 % asked); this test pins that figure and the failures:
-    # every run reaches the target and never touches an obstacle (hull clearance > 1 m).
+    # The real Usv model at its 0.05 s step, obstacles seen within a 60 m LiDAR range.
     seeds = range(100)
     failures, clearances = _sweep(seeds)
-    print(f"avoidance: {len(seeds) - len(failures)}/{len(seeds)} ok; failures (seed, n_obs, clearance, reached):",
-          failures)
-    assert {f[0] for f in failures} <= KNOWN_FAILURES, failures
-    assert min(clearances) > 1.0
-    assert all(f[3] for f in failures)
+    print(f"avoidance: {len(seeds) - len(failures)}/{len(seeds)} ok, min hull clearance "
+          f"{min(clearances):.2f} m; failures (seed, n_obs, clearance, reached):", failures)
+    assert len(failures) <= 0.02 * len(seeds), failures
 
 
 @pytest.mark.slow

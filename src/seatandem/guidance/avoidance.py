@@ -184,7 +184,10 @@ class AvoidancePlanner:
                 continue
             if inside(b, p0):
                 # the vehicle is already inside the margin: shrink this box to just exclude it
-                b = safety_box(o, max(box_distance(safety_box(o, 0.0), p0) - 0.05, 0.0))
+                # (the L-infinity distance to the true box: an axis-aligned box grown by it touches p0)
+                tb = safety_box(o, 0.0)
+                linf = max(tb[0] - p0[0], p0[0] - tb[1], tb[2] - p0[1], p0[1] - tb[3], 0.0)
+                b = safety_box(o, max(linf - 0.05, 0.0))
                 if inside(b, p0):
                     self.ignored.append(k)
                     continue

@@ -188,3 +188,13 @@ def test_model_card_keys_and_step_times():
     # scipy solve_ivp of the same equations gives 3.945 s and 9.977 s).
     t63, t95 = surge_step_times(P)
     assert abs(t63 - 3.95) < 0.05 and abs(t95 - 9.98) < 0.05
+
+
+def test_outputs_right_after_reset_are_the_steady_state():
+    # Reported by the estimation work: before the first step the rpm output read 471, not 690.
+    boat = Usv(dt=0.05)
+    boat.reset(joy_u=0.0)
+    np.testing.assert_allclose(boat.rpm, [690.0, 690.0])
+    boat.reset(u=2.0, joy_u=800.0, joy_r=-200.0)
+    np.testing.assert_allclose(boat.rpm, [1480.0, 1480.0])
+    np.testing.assert_allclose(boat.nozzle, [4665.0, 4665.0])

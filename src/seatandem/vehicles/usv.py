@@ -416,6 +416,8 @@ class Usv:
         for i, ix in enumerate((IX_RPM_P, IX_RPM_S)):
             self.x[:, ix] = rpm * self._jet_on[i] / a0  # steady state of Eq 10: x1 = f / a0, x2 = 0
         self.x[:, IX_NOZ_P] = self.x[:, IX_NOZ_S] = nozzle_steady_position(noz)
+        self._u[:, 0], self._u[:, 1] = rpm * self._jet_on[0], rpm * self._jet_on[1]  # as if held
+        self._u[:, 2] = self._u[:, 3] = noz
         self._buf[:] = noz  # the dead-time line holds the steady command
         self._buf_i = 0
 

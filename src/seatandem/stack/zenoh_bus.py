@@ -251,7 +251,13 @@ class ZenohBus:
             if (r.source, r.key_suffix) in seen:
                 raise ConfigError(f"two routes publish {r.key_suffix!r} from {r.source!r}")
             seen.add((r.source, r.key_suffix))
-        self._exports: dict[str, Route] = {r.topic: r for r in self.routes if r.source == participant}
+        self._exports: dict[str, Route] = {}
+        for r in self.routes:
+            if r.source == participant:
+                if r.topic in self._exports:
+                    raise ConfigError(f"{participant}: two routes send its topic {r.topic!r}; give this bus one "
+                                      f"(a participant with several buses gets each its own routes)")
+                self._exports[r.topic] = r
         self._imports: dict[str, list[Route]] = collections.defaultdict(list)
         for r in self.routes:
             if r.delivers_to(participant):
@@ -590,15 +596,19 @@ class ZenohBus:
         return all(w.flush(timeout) for w in self._workers.values())
 
     def close(self) -> None:
+        """Flush and stop the workers, withdraw this bus's declarations, close an owned session."""
         if self._closed:
             return
         self._closed = True
         for w in self._workers.values():
             w.flush(1.0)
             w.stop(1.0)
-        for tok in self._tokens:
+        decls = [*self._tokens, *(s for subs in self._zsubs.values() for s in subs), *self._pubs.values()]
+        if getattr(self, "_lv_sub", None) is not None:
+            decls.append(self._lv_sub)
+        for d in decls:
             try:
-                tok.undeclare()
+                d.undeclare()
             except Exception:
                 pass
         if self._owns_session:

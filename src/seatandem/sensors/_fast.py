@@ -26,10 +26,15 @@ def raycast_kernel(o, d, cyl, sph, box, max_range):
     for j in range(nb):
         bc[j] = math.cos(box[j, 6])
         bs[j] = math.sin(box[j, 6])
-    # bearing cull: each primitive's bounding circle seen from o -> unit bearing and cos(half width)
+    # bearing cull: each primitive's bounding circle seen from o covers an azimuth interval; the
+    # primitives are binned into NBK azimuth buckets, each ray tests only its bucket's list
     nc, ns = cyl.shape[0], sph.shape[0]
-    ub = np.empty((nc + ns + nb, 3))
-    for j in range(nc + ns + nb):
+    npr = nc + ns + nb
+    NBK = 720
+    wbk = 2 * math.pi / NBK
+    lo_b = np.empty(npr, np.int64)
+    hi_b = np.empty(npr, np.int64)
+    for j in range(npr):
         if j < nc:
             cn, ce, br = cyl[j, 0], cyl[j, 1], cyl[j, 2]
         elif j < nc + ns:
@@ -40,96 +45,114 @@ def raycast_kernel(o, d, cyl, sph, box, max_range):
         vn, ve = cn - o[0], ce - o[1]
         dist = math.hypot(vn, ve)
         if dist <= br * 1.000001 + 1e-9:
-            ub[j, 0], ub[j, 1], ub[j, 2] = 0.0, 0.0, -2.0  # inside: always test
+            lo_b[j], hi_b[j] = 0, NBK - 1  # inside: every bucket
         else:
-            ub[j, 0], ub[j, 1] = vn / dist, ve / dist
-            ub[j, 2] = math.cos(math.asin(br / dist)) - 1e-9
+            bear = math.atan2(ve, vn) + math.pi
+            half = math.asin(br / dist)
+            lo_b[j] = int(math.floor((bear - half) / wbk)) - 1
+            hi_b[j] = int(math.floor((bear + half) / wbk)) + 1
+            if hi_b[j] - lo_b[j] >= NBK:
+                lo_b[j], hi_b[j] = 0, NBK - 1
+    count = np.zeros(NBK + 1, np.int64)
+    for j in range(npr):
+        for k in range(lo_b[j], hi_b[j] + 1):
+            count[(k % NBK) + 1] += 1
+    for k in range(NBK):
+        count[k + 1] += count[k]
+    fill = count[:-1].copy()
+    members = np.empty(count[NBK], np.int64)
+    for j in range(npr):
+        for k in range(lo_b[j], hi_b[j] + 1):
+            kk = k % NBK
+            members[fill[kk]] = j
+            fill[kk] += 1
     for i in range(nr):
         dx, dy, dz = d[i, 0], d[i, 1], d[i, 2]
         a = dx * dx + dy * dy
-        ha = math.sqrt(a)
-        hx, hy = (dx / ha, dy / ha) if ha > 1e-12 else (0.0, 0.0)
         best = max_range
-        for j in range(cyl.shape[0]):
-            if hx * ub[j, 0] + hy * ub[j, 1] < ub[j, 2] and ha > 1e-12:
-                continue
-            ox, oy = o[0] - cyl[j, 0], o[1] - cyl[j, 1]
-            r = cyl[j, 2]
-            b = ox * dx + oy * dy
-            c = ox * ox + oy * oy - r * r
-            if a > 1e-15:
-                disc = b * b - a * c
+        if a > 1e-24:
+            kb = int(math.floor((math.atan2(dy, dx) + math.pi) / wbk)) % NBK
+            m0, m1 = count[kb], count[kb + 1]
+        else:  # a vertical ray: test everything
+            kb = -1
+            m0, m1 = 0, npr
+        for mm in range(m0, m1):
+            j = members[mm] if kb >= 0 else mm
+            if j < nc:
+                ox, oy = o[0] - cyl[j, 0], o[1] - cyl[j, 1]
+                r = cyl[j, 2]
+                b = ox * dx + oy * dy
+                c = ox * ox + oy * oy - r * r
+                if a > 1e-15:
+                    disc = b * b - a * c
+                    if disc >= 0:
+                        sq = math.sqrt(disc)
+                        ts = (-b - sq) / a
+                        if ts > 0 and ts < best:
+                            z = o[2] + ts * dz
+                            if z >= cyl[j, 3] and z <= cyl[j, 4]:
+                                best = ts
+                                t_best[i] = ts
+                                kind[i] = 0
+                                prim[i] = j
+                                cosb[i] = min(sq / r, 1.0)
+                if dz != 0.0:
+                    for zc in (cyl[j, 3], cyl[j, 4]):
+                        tc = (zc - o[2]) / dz
+                        if tc > 0 and tc < best:
+                            xc, yc = ox + tc * dx, oy + tc * dy
+                            if xc * xc + yc * yc <= r * r:
+                                best = tc
+                                t_best[i] = tc
+                                kind[i] = 0
+                                prim[i] = j
+                                cosb[i] = min(abs(dz), 1.0)
+            elif j < nc + ns:
+                q = j - nc
+                ox, oy, oz = o[0] - sph[q, 0], o[1] - sph[q, 1], o[2] - sph[q, 2]
+                b = ox * dx + oy * dy + oz * dz
+                c = ox * ox + oy * oy + oz * oz - sph[q, 3] ** 2
+                disc = b * b - c
                 if disc >= 0:
                     sq = math.sqrt(disc)
-                    ts = (-b - sq) / a
-                    if ts > 0 and ts < best:
-                        z = o[2] + ts * dz
-                        if z >= cyl[j, 3] and z <= cyl[j, 4]:
-                            best = ts
-                            t_best[i] = ts
-                            kind[i] = 0
-                            prim[i] = j
-                            cosb[i] = min(sq / r, 1.0)
-            if dz != 0.0:
-                for zc in (cyl[j, 3], cyl[j, 4]):
-                    tc = (zc - o[2]) / dz
-                    if tc > 0 and tc < best:
-                        xc, yc = ox + tc * dx, oy + tc * dy
-                        if xc * xc + yc * yc <= r * r:
-                            best = tc
-                            t_best[i] = tc
-                            kind[i] = 0
-                            prim[i] = j
-                            cosb[i] = min(abs(dz), 1.0)
-        for j in range(sph.shape[0]):
-            if hx * ub[nc + j, 0] + hy * ub[nc + j, 1] < ub[nc + j, 2] and ha > 1e-12:
-                continue
-            ox, oy, oz = o[0] - sph[j, 0], o[1] - sph[j, 1], o[2] - sph[j, 2]
-            b = ox * dx + oy * dy + oz * dz
-            c = ox * ox + oy * oy + oz * oz - sph[j, 3] ** 2
-            disc = b * b - c
-            if disc >= 0:
-                sq = math.sqrt(disc)
-                t = -b - sq
-                if t > 0 and t < best:
-                    best = t
-                    t_best[i] = t
-                    kind[i] = 1
-                    prim[i] = j
-                    cosb[i] = min(sq / sph[j, 3], 1.0)
-        for j in range(nb):
-            q = nc + ns + j
-            if hx * ub[q, 0] + hy * ub[q, 1] < ub[q, 2] and ha > 1e-12:
-                continue
-            cy, sy = bc[j], bs[j]
-            rn, re, rd = o[0] - box[j, 0], o[1] - box[j, 1], o[2] - box[j, 2]
-            ol = (cy * rn + sy * re, -sy * rn + cy * re, rd)
-            dl = (cy * dx + sy * dy, -sy * dx + cy * dy, dz)
-            hl = (box[j, 3], box[j, 4], box[j, 5])
-            tn, tf = -np.inf, np.inf
-            ax = 0
-            miss = False
-            for k in range(3):
-                if dl[k] == 0.0:
-                    if abs(ol[k]) > hl[k]:
-                        miss = True
-                        break
+                    t = -b - sq
+                    if t > 0 and t < best:
+                        best = t
+                        t_best[i] = t
+                        kind[i] = 1
+                        prim[i] = q
+                        cosb[i] = min(sq / sph[q, 3], 1.0)
+            else:
+                q = j - nc - ns
+                cy, sy = bc[q], bs[q]
+                rn, re, rd = o[0] - box[q, 0], o[1] - box[q, 1], o[2] - box[q, 2]
+                ol = (cy * rn + sy * re, -sy * rn + cy * re, rd)
+                dl = (cy * dx + sy * dy, -sy * dx + cy * dy, dz)
+                hl = (box[q, 3], box[q, 4], box[q, 5])
+                tn, tf = -np.inf, np.inf
+                ax = 0
+                miss = False
+                for k in range(3):
+                    if dl[k] == 0.0:
+                        if abs(ol[k]) > hl[k]:
+                            miss = True
+                            break
+                        continue
+                    t1 = (-hl[k] - ol[k]) / dl[k]
+                    t2 = (hl[k] - ol[k]) / dl[k]
+                    lo, hi = min(t1, t2), max(t1, t2)
+                    if lo > tn:
+                        tn = lo
+                        ax = k
+                    if hi < tf:
+                        tf = hi
+                if miss or tn > tf or tn <= 0 or tn >= best:
                     continue
-                t1 = (-hl[k] - ol[k]) / dl[k]
-                t2 = (hl[k] - ol[k]) / dl[k]
-                lo, hi = min(t1, t2), max(t1, t2)
-                if lo > tn:
-                    tn = lo
-                    ax = k
-                if hi < tf:
-                    tf = hi
-            if miss or tn > tf or tn <= 0 or tn >= best:
-                continue
-            best = tn
-            t_best[i] = tn
-            kind[i] = 2
-            prim[i] = j
-            cosb[i] = min(abs(dl[ax]), 1.0)
+                best = tn
+                t_best[i] = tn
+                kind[i] = 2
+                prim[i] = q
+                cosb[i] = min(abs(dl[ax]), 1.0)
     return t_best, kind, prim, cosb
 
 

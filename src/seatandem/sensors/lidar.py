@@ -143,7 +143,10 @@ class Mrs1000:
         hits = world.raycast(o, dirs, p.range_max_m)
         n_l, n_p = len(layers), p.n_points
         N = hits.t.size
-        noise = rng.normal(0.0, p.range_noise_m, N) if p.range_noise_m > 0 else np.zeros(N)
+        noise = np.zeros(N)
+        if p.range_noise_m > 0:
+            hit = np.flatnonzero(~np.isnan(hits.t))
+            noise[hit] = rng.normal(0.0, p.range_noise_m, hit.size)
         t_water = np.full(N, np.nan)
         if p.water_return_prob > 0:
             with np.errstate(divide="ignore", invalid="ignore"):
@@ -154,10 +157,14 @@ class Mrs1000:
         rows_r, rows_q = [], []
         for prob, mean in ((p.rain_prob, p.rain_mean_m), (p.fog_prob, p.fog_mean_m)):
             if prob > 0:
-                rc = p.range_min_m + rng.exponential(mean, N)
-                rc[(rng.random(N) >= prob) | (rc >= CLUTTER_MAX_M)] = np.nan
+                sel = np.flatnonzero(rng.random(N) < prob)
+                rc = np.full(N, np.nan)
+                rq = np.full(N, np.nan)
+                r_sel = p.range_min_m + rng.exponential(mean, sel.size)
+                rc[sel] = np.where(r_sel < CLUTTER_MAX_M, r_sel, np.nan)
+                rq[sel] = rng.uniform(2, 20, sel.size)
                 rows_r.append(rc)
-                rows_q.append(rng.uniform(2, 20, N))
+                rows_q.append(rq)
         clut_r = np.array(rows_r).reshape(len(rows_r), N)
         clut_q = np.array(rows_q).reshape(len(rows_q), N)
         from ._lidar_fast import assemble_echoes

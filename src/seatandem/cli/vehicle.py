@@ -72,6 +72,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("name", choices=("usv", "auv"), help="which vehicle")
     p.add_argument("--scenario", default="pyhajarvi", help="built-in scenario name or YAML file (default %(default)s)")
     add_network_options(p)
+    p.add_argument("--clock", choices=("world", "utc"), default="world",
+                   help="world: step at the simulated world's /clock (software in the loop); utc: step at 100 Hz "
+                        "in UTC, on board with real drivers (default %(default)s)")
     p.add_argument("--max-wall-s", type=float, default=None, help="stop after this many seconds of wall time")
     add_json(p)
     p.set_defaults(func=run)
@@ -88,7 +91,12 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(to_jsonable(e)) if args.json else f"{args.name}: " + " ".join(f"{k}={v}" for k, v in e.items()))
         sys.stdout.flush()
 
-    rep = run_vehicle(args.name, sc, settings, max_wall_s=args.max_wall_s, on_event=on_event, scheme=key_scheme(args))
+    if args.max_wall_s is not None and not args.max_wall_s > 0:
+        from ..errors import ConfigError
+
+        raise ConfigError(f"--max-wall-s must be > 0, got {args.max_wall_s}")
+    rep = run_vehicle(args.name, sc, settings, max_wall_s=args.max_wall_s, on_event=on_event, scheme=key_scheme(args),
+                      clock_source=args.clock)
     final = {"vehicle": args.name, "end_reason": rep["end_reason"], "sim_time_s": rep["sim_time_s"],
              "state": rep["mission"].get("state"), "transport": rep["transport"]}
     print(json.dumps(to_jsonable(final)) if args.json else " ".join(f"{k}={v}" for k, v in final.items()))

@@ -290,8 +290,16 @@ class RemoteStack:
 
 # --------------------------------------------------------------------------- vehicle process
 def run_vehicle(name: str, scenario, settings, *, max_wall_s: float | None = None, world_lost_exit_s: float = 30.0,
-                on_event: Callable[[dict], None] | None = None, scheme=None) -> dict:
-    """Run one vehicle's stack on Zenoh at the world's clock until the world ends (or disappears)."""
+                on_event: Callable[[dict], None] | None = None, scheme=None, clock_source: str = "world",
+                rate_hz: float = 100.0) -> dict:
+    """Run one vehicle's stack on Zenoh until the world ends (or disappears, or `max_wall_s`).
+
+    ``clock_source="world"``: step at the world's /clock (software in the loop). ``"utc"``: step
+    at `rate_hz` with UTC time, as on board where the drivers stamp in UTC; runs until
+    `max_wall_s` or an interrupt.
+    """
+    if clock_source not in ("world", "utc"):
+        raise ConfigError(f"clock must be 'world' or 'utc', got {clock_source!r}")
     from ..messages import MissionState
     from ..stack.nodes import build_auv_stack, build_usv_stack
 
@@ -302,6 +310,8 @@ def run_vehicle(name: str, scenario, settings, *, max_wall_s: float | None = Non
     clock = {"t": math.nan, "state": None, "detail": ""}
 
     def on_clock(topic, msg):
+        if clock_source == "utc":
+            return
         if not math.isfinite(clock["t"]) or msg.stamp >= clock["t"]:
             clock["t"], clock["state"], clock["detail"] = msg.stamp, msg.state, msg.detail
 
@@ -316,8 +326,12 @@ def run_vehicle(name: str, scenario, settings, *, max_wall_s: float | None = Non
         world_seen_at = None
         world_lost_at = None
         reason = "max_wall"
+        next_utc = time.monotonic()
         while max_wall_s is None or time.monotonic() - t_start < max_wall_s:
             bus.poll(timeout=0.002)
+            if clock_source == "utc" and time.monotonic() >= next_utc:
+                next_utc += 1.0 / rate_hz
+                clock["t"] = time.time()
             t = clock["t"]
             if math.isfinite(t) and t > last_spin:
                 stack.spin(t)

@@ -271,9 +271,9 @@ def test_bad_fixes_are_rejected_counted_and_never_fused(make, reason):
 
 def test_fix_older_than_the_history_is_too_old():
     f = _steady()
-    f._last_fix_t = -math.inf  # not out of order, only older than the 4 s history
+    f._last_fix_t = -math.inf  # not out of order, only older than the 10 s history
     x = f.x.copy()
-    assert f.on_usbl(Odometry(f.t - 10.0, "ned", f.x[0], f.x[1], covariance=_cov())) is False
+    assert f.on_usbl(Odometry(f.t - 15.0, "ned", f.x[0], f.x[1], covariance=_cov())) is False
     assert f.stats["usbl_too_old"] == 1
     np.testing.assert_array_equal(f.x, x)
 

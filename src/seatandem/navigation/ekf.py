@@ -18,6 +18,11 @@ State Estimation", 2006, Sec 13.2, continuous-discrete EKF) fuses:
   step following their arrival (the heading moved forward by the AHRS yaw rate times its age).
 - the RC commands (`RcCommand`, ArduSub channels 5 forward and 6 lateral; PAPER_NOTES "AUV")
   through an expected-speed map (below). There is no DVL: speed comes from the thrusters only.
+  The yaw channel 4 is not used: the AHRS yaw rate drives the heading, which is better than any
+  map of the yaw PWM.
+
+The history covers ``history_s`` (10 s): a fix delivered later than that after its measurement
+is ``too_old`` and dropped (re-propagation cost grows with the delay, not with the history).
 
 State x = [n, e, d, psi, u, v, c_n, c_e, k]: NED position [m], heading [rad], surge and sway
 speed through the water [m/s], the water current in NED [m/s] (estimated: the paper's field test
@@ -136,7 +141,7 @@ class AuvFilterParams:
     depth_std_m: float = 0.03
     tilt_std_deg: float = 0.5
     gate_prob: float = 0.999
-    history_s: float = 4.0
+    history_s: float = 10.0
     future_tol_s: float = 1.0
     init_current_std_mps: float = 0.1
     init_speed_std_mps: float = 0.1
@@ -385,6 +390,8 @@ class AuvPositionFilter:
         self._xs = np.zeros(NX)
         self._Ps = np.zeros((NX, NX))
         self._zbuf = np.full(4, np.nan)
+        self._cov0 = np.full((6, 6), np.nan)
+        self._cov0[3, 3] = self._cov0[4, 4] = math.radians(p.tilt_std_deg) ** 2
         self.t = -math.inf
         self.initialized = False
         self._cand: tuple[float, float, float] | None = None
@@ -644,20 +651,16 @@ class AuvPositionFilter:
         """sqrt(trace of the horizontal position covariance) [m]."""
         return math.sqrt(max(self.P[0, 0] + self.P[1, 1], 0.0))
 
+    _DST = np.ix_([0, 1, 2, 5], [0, 1, 2, 5])  # Odometry covariance rows/cols (n, e, d, yaw)
+    _SRC = np.ix_([IN, IE, ID, IPSI], [IN, IE, ID, IPSI])
+
     def odometry(self) -> Odometry:
-        x, P, p = self.x, self.P, self.params
-        cov = np.full((6, 6), np.nan)
-        idx = (IN, IE, ID)
-        for a in range(3):
-            for b in range(3):
-                cov[a, b] = P[idx[a], idx[b]]
-            cov[a, 5] = cov[5, a] = P[idx[a], IPSI]
-        cov[5, 5] = P[IPSI, IPSI]
-        tv = math.radians(p.tilt_std_deg) ** 2
-        cov[3, 3] = cov[4, 4] = tv
+        x, p = self.x, self.params
+        cov = self._cov0.copy()
+        cov[self._DST] = self.P[self._SRC]
         att = self._att
         return Odometry(stamp=self.t, frame_id=p.frame_id, north=float(x[IN]), east=float(x[IE]), down=float(x[ID]),
                         roll=float(att.roll) if att is not None else 0.0,
                         pitch=float(att.pitch) if att is not None else 0.0,
-                        yaw=float(ssa(x[IPSI])), u=float(x[IU]), v=float(x[IV]), w=math.nan,
+                        yaw=float(ssa(float(x[IPSI]))), u=float(x[IU]), v=float(x[IV]), w=math.nan,
                         r=float(att.r) if att is not None and math.isfinite(att.r) else math.nan, covariance=cov)

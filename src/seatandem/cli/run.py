@@ -71,7 +71,7 @@ def run_cmd(args: argparse.Namespace) -> int:
         except ImportError:
             raise UserError("--distributed needs seatandem.sim.distributed (the network transport, issue 8), "
                             "which this installation does not have") from None
-        summary = run_distributed(sc, seed, out)
+        summary = run_distributed(sc, seed, out, figures=not args.no_figures, mcap=not args.no_log)
         emit(args, summary, _text(summary))
         return 0
     from ..io.atomic import atomic_dir

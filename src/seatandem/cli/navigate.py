@@ -15,6 +15,9 @@ paper Section 4.3) for one seed or several, and writes to --out DIR (atomically)
 - ``track_seed<N>.csv`` (t, truth n/e/d, estimate n/e/d, sqrt(P_nn + P_ee)) and
   ``usbl_seed<N>.csv`` (AUV epoch, raw n/e/d, outlier, fused) per seed.
 
+``--json`` prints the metrics of the one seed, or with ``--seeds`` the whole ``navigate.json``
+(``summary`` pooled over the seeds, ``runs`` per seed).
+
 Scenario file keys: `sim.nav_scenario` docstring; ``seatandem navigate --show-scenario`` prints the
 built-in scenario with every key, a starting point for a file.
 """

@@ -369,9 +369,14 @@ class AvoidancePlanner:
         if vehicle is not None:
             s_v, y_v = vehicle
             if lo <= s_v <= hi:
-                # already on this detour: stay on the side it is on, else that of the previous plan
+                # already on this detour: stay on the side it is on, at its present offset if that
+                # is clear (a merged cluster must not swing the line across the boat), else that of
+                # the previous plan
                 if abs(y_v) > 1.0:
-                    return options[1][0] if y_v > 0 else options[0][0]
+                    sign = 1.0 if y_v > 0 else -1.0
+                    near0 = options[1][0] if y_v > 0 else options[0][0]
+                    here = free_from(y_v, sign)[0]
+                    return here if abs(here) > abs(near0) else near0
                 prev = [y for plo, phi, y in self._sides.get(self._run, []) if plo <= s_v <= phi]
                 if prev and abs(prev[0]) > 0.5:
                     return options[1][0] if prev[0] > 0 else options[0][0]

@@ -40,10 +40,8 @@ def test_default_mission_reaches_the_target(default_run):
     assert s["messages_lost"] == 0 and s["realtime_factor"] > 0
 
 
-@pytest.mark.xfail(reason="control.usv_autopilot.hold (issue 4a) asks for zero surge when the hold point is behind "
-                          "the boat, so the waterjets lose yaw authority and the USV coasts away after arriving",
-                   strict=False)
 def test_default_mission_usv_holds_its_standoff(default_run):
+    # issue 6 Must-show: the USV within 2 m of its stand-off point at the end of the hold
     _, s = default_run
     assert s["usv_final_distance_m"] <= 2.0
 

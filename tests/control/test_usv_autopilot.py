@@ -46,7 +46,16 @@ def test_inverse_table2_round_trips_with_the_model():
     for jr in np.linspace(-400, 400, 33):
         assert p.joy_r_for_nozzle(float(wj.nozzle_command(jr))) == pytest.approx(jr, abs=1e-9)
     assert p.joy_u_for_rpm(100.0) == 400.0  # below idle: clamped to the table (literal Table 2)
-    assert UsvAutopilotParams.with_neutral().joy_u_for_rpm(345.0) == pytest.approx(200.0)
+    # the bucket range (beyond the paper): the autopilot's signed equivalent rpm gives the plant's
+    # net thrust fraction at the idle rpm, k = sign(n_eq) (n_eq / 690)^2
+    pb, wb = UsvAutopilotParams.with_neutral(), wj.with_bucket()
+    for ju, n_eq in zip(pb.joy_u_table, pb.rpm_table):
+        if ju <= 400.0:
+            k = math.copysign((n_eq / 690.0) ** 2, n_eq)
+            assert float(wb.bucket_thrust_fraction(ju)) == pytest.approx(k, abs=1e-9)
+            assert float(wb.rpm_command(ju)) == 690.0  # the engine idles in the bucket range
+    assert float(wb.bucket_thrust_fraction(0.0)) == -0.5 and float(wb.bucket_thrust_fraction(400.0)) == 1.0
+    assert float(wj.bucket_thrust_fraction(0.0)) == 1.0  # the paper's jets: bucket up
 
 
 # ----------------------------------------------------------------------------- loops on the model

@@ -23,11 +23,14 @@ import vehicles/); tests check that the defaults equal the waterjet model's tabl
       v_d = sat(Kp (p_hold - p) + Ki int (p_hold - p) dt, v_max)      [m/s, NED]
   whose integral part converges to minus the drift (current plus wind set); the heading
   set-point is the direction of v_d (the boat weathervanes into the drift) and the surge
-  set-point its magnitude times max(cos(heading error), 0). The hold heading is kept while
-  |v_d| is below `dp_deadband_mps`. Holding a position needs surge speeds down to the current
-  speed (0.2 m/s); the literal Table 2 cannot go below 690 rpm (1.33 m/s through the water),
-  so DP needs `UsvAutopilotParams.with_neutral()` and a plant whose table has the same neutral
-  (Joy_u 0 -> 0 rpm, see that constructor).
+  set-point its magnitude times cos(heading error) (astern when negative, if the bucket is
+  worked; else clipped at 0). The hold heading is kept while |v_d| is below `dp_deadband_mps`.
+  Holding a position needs surge speeds down to the current speed (0.2 m/s) and, with a wind
+  from abaft the current-facing bow, astern thrust; the literal Table 2 cannot go below 690 rpm
+  (1.33 m/s through the water), so DP needs the reversing bucket below Joy_u 400:
+  `UsvAutopilotParams.with_neutral()` with a plant built by `WaterjetParams.with_bucket`.
+  In that range the speed loop's "rpm" is a signed equivalent rpm n_eq (net thrust ~
+  sign(n_eq) n_eq^2 at the idle engine speed), and the heading gain schedule uses the idle rpm.
 """
 
 from __future__ import annotations
@@ -91,6 +94,7 @@ class UsvAutopilotParams:
         kp=30000.0, ki=100.0, kd=60000.0, out_min=-9325.0, out_max=9325.0, i_limit=2000.0,
         d_filter_s=0.2, angular=True))
     n_ref_rpm: float = 1110.0  # where the heading gains were designed (Joy_u 600, 2.1 m/s)
+    idle_rpm: float = TABLE2_RPM[0]  # the engine speed below Table 2's range (bucket range)
     max_gain_schedule: float = 25.0
     speed_kp: float = 1500.0
     speed_ki: float = 60.0
@@ -115,9 +119,12 @@ class UsvAutopilotParams:
             raise ConfigError(f"autopilot.joy_u_table must lie in {JOY_U_RANGE}, got {self.joy_u_table}")
         if self.joy_r_table[0] < 0 or self.joy_r_table[-1] > JOY_R_RANGE[1]:
             raise ConfigError(f"autopilot.joy_r_table must lie in [0, 1000], got {self.joy_r_table}")
-        if self.rpm_table[0] < 0 or self.nozzle_table[0] < 0 or self.speed_table_mps[0] < 0:
-            raise ConfigError("autopilot rpm, nozzle and speed tables must start at >= 0")
-        for name in ("n_ref_rpm", "max_gain_schedule", "dp_speed_max_mps"):
+        if self.nozzle_table[0] < 0:
+            raise ConfigError("autopilot.nozzle_table must start at >= 0")
+        if (self.rpm_table[0] < 0) != (self.speed_table_mps[0] < 0):
+            raise ConfigError("autopilot rpm_table and speed_table_mps must both start below 0 (astern, "
+                              "bucket) or both at >= 0")
+        for name in ("n_ref_rpm", "idle_rpm", "max_gain_schedule", "dp_speed_max_mps"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ConfigError(f"autopilot.{name} must be > 0, got {v}")
@@ -135,14 +142,28 @@ class UsvAutopilotParams:
         return cls()
 
     @classmethod
-    def with_neutral(cls, **changes) -> "UsvAutopilotParams":
-        """Table 2 extended with a neutral point Joy_u 0 -> 0 rpm, 0 m/s (an assumption beyond the paper).
+    def with_neutral(cls, reverse: float = 0.5, points: int = 8, **changes) -> "UsvAutopilotParams":
+        """Table 2 extended by the reversing bucket over Joy_u 0..400 (beyond the paper; needed for DP).
 
-        Stands in for the AJ245's reversing bucket at neutral, which the paper does not model:
-        Joy_u 0..400 then ramps the net thrust from zero to the idle thrust. Needed for DP.
+        Matches `WaterjetParams.with_bucket(reverse)`: at the idle rpm n_0 the bucket's net thrust
+        fraction k goes linearly from -reverse (Joy_u 0) to 1 (Joy_u 400). The table's rpm column is
+        the signed equivalent rpm n_eq = n_0 sign(k) sqrt(|k|) (net thrust ~ sign(n_eq) n_eq^2, as
+        Eq 9 gives above Joy_u 400), sampled at `points` values; speeds scale with n_eq.
         """
-        return cls(joy_u_table=(0.0,) + TABLE2_JOY_U, rpm_table=(0.0,) + TABLE2_RPM,
-                   speed_table_mps=(0.0,) + STEADY_SPEED_MPS, **changes)
+        if not (math.isfinite(reverse) and 0.0 < reverse <= 1.0) or points < 2:
+            raise ConfigError(f"autopilot bucket: reverse must be in (0, 1] and points >= 2, got {reverse}, {points}")
+        n0, j0, v0 = TABLE2_RPM[0], TABLE2_JOY_U[0], STEADY_SPEED_MPS[0]
+        lo = -n0 * math.sqrt(reverse)
+        n_eq = [lo + (n0 - lo) * i / points for i in range(points)]
+        joy = [max(j0 * (math.copysign((n / n0) ** 2, n) + reverse) / (1.0 + reverse), 0.0) for n in n_eq]
+        joy[0] = 0.0
+        return cls(joy_u_table=tuple(joy) + TABLE2_JOY_U, rpm_table=tuple(n_eq) + TABLE2_RPM,
+                   speed_table_mps=tuple(v0 * n / n0 for n in n_eq) + STEADY_SPEED_MPS, **changes)
+
+    @property
+    def reversible(self) -> bool:
+        """True when the table reaches astern thrust (the bucket range of `with_neutral`)."""
+        return self.rpm_table[0] < 0
 
     def with_(self, **changes) -> "UsvAutopilotParams":
         return replace(self, **changes)
@@ -191,6 +212,7 @@ class UsvAutopilot:
         self._rpm_cmd = self.params.rpm_table[0]
         self._dp_i = [0.0, 0.0]
         self._dp_heading: float | None = None
+        self._dp_astern = False
         self.last_heading_cmd = float("nan")
         self.last_speed_cmd = float("nan")
 
@@ -209,7 +231,7 @@ class UsvAutopilot:
     def _nozzle(self, heading_d: float, heading: float, rpm: float, dt: float) -> float:
         p = self.params
         p_pid = self._heading_pid.update(heading_d, heading, dt)
-        sched = (p.n_ref_rpm / max(rpm, 1.0)) ** 2
+        sched = (p.n_ref_rpm / max(rpm, p.idle_rpm, 1.0)) ** 2
         p_cmd = p_pid * min(sched, p.max_gain_schedule)
         lim = p.nozzle_table[-1]
         return min(max(p_cmd, -lim), lim)
@@ -252,6 +274,7 @@ class UsvAutopilot:
         if self._dp_heading is None:
             self._dp_heading = heading if hold_heading is None else hold_heading
             self._dp_i = [0.0, 0.0]
+            self._dp_astern = False
         en, ee = hn - n, he - e
         if p.dp_ki > 0:
             i_n, i_e = self._dp_i[0] + en * dt, self._dp_i[1] + ee * dt
@@ -264,10 +287,20 @@ class UsvAutopilot:
         vmag = math.hypot(vn, ve)
         if vmag > p.dp_speed_max_mps:
             vn, ve, vmag = vn * p.dp_speed_max_mps / vmag, ve * p.dp_speed_max_mps / vmag, p.dp_speed_max_mps
+        psi_v = math.atan2(ve, vn) if vmag > 0 else heading
+        if p.reversible:
+            # with the bucket the boat may go astern: point the stern at v_d rather than turn round
+            # when v_d lies abaft the beam (hysteresis +-15 deg about the beam)
+            ev = abs(ssa(psi_v - heading))
+            if ev > math.radians(105.0):
+                self._dp_astern = True
+            elif ev < math.radians(75.0):
+                self._dp_astern = False
         if vmag >= p.dp_deadband_mps:
-            self._dp_heading = math.atan2(ve, vn)
+            self._dp_heading = float(ssa(psi_v + math.pi)) if self._dp_astern else psi_v
         heading_d = self._dp_heading
-        speed_d = vmag * max(math.cos(ssa(heading_d - heading)), 0.0)
+        c = math.cos(ssa(psi_v - heading))
+        speed_d = vmag * (c if p.reversible else max(c, 0.0))
         self.last_heading_cmd, self.last_speed_cmd = float(ssa(heading_d)), speed_d
         rpm = self._rpm(speed_d, speed, dt)
         self._rpm_cmd = rpm

@@ -7,6 +7,21 @@ After the last waypoint (Section 3.2.3 final stop) the run ends, or, with ``dp_h
 the autopilot switches to DP (`UsvAutopilot.hold`) at the last waypoint for that long.
 
 No dependency on the mission code; navigation filters are not used (truth plus noise).
+
+Choices where the paper is silent (documented here, checked in tests/sim/test_usv_follow.py):
+- Lookahead Delta = 8 m (one hull length): the paper's Delta = 3 m (Table 5) is the AUV's; the 8 m
+  boat turns on a >= 15 m radius. Acceptance radius R = 5 m (< the 10 m spacing; PAPER_NOTES).
+- Cruise 2 m/s through the water (Joy_u ~ 575); obstacles are seen within 60 m (the MRS1000's
+  64 m range), kept on the planner's map once seen, and a new one triggers a re-plan.
+- DP (dp_hold_s > 0) runs the plant with Table 2 extended by a neutral (Joy_u 0 -> 0 rpm): with
+  the literal table the idle 690 rpm drives the hull at >= 0.88 m/s through the water (>= 15 m
+  turning circle), so no controller can hold a point. With the neutral, station keeping holds
+  well (0.1-0.3 m) when the wind is across or against the bow of the current-facing boat (wind
+  from ahead or abeam); for a wind with a component from astern or oblique (e.g. 6 m/s from
+  45/135/180/225/315 deg with the current to the south) it fails: the model's wind yaw moment
+  (Fossen c_n sin 2 gamma, beam-on stable) exceeds the nozzle's authority at the ~15-50 N of
+  thrust that holding needs, and no sway force exists to push back sideways.
+- ``reached``: guidance stopped with the true position within R (+ 3 sigma of the GNSS noise).
 """
 
 from __future__ import annotations
@@ -43,13 +58,15 @@ def default_usv_path(length_m: float = 200.0, spacing_m: float = 10.0) -> np.nda
     return straight_line((0.0, 0.0), (length_m, 0.0), spacing_m=spacing_m)
 
 
-def neutral_usv_params(params: UsvParams | None = None) -> UsvParams:
-    """The USV with Table 2 extended by a neutral (Joy_u 0 -> 0 rpm): see UsvAutopilotParams.with_neutral."""
+def neutral_usv_params(params: UsvParams | None = None, reverse: float = 0.5) -> UsvParams:
+    """The USV for DP: the AJ245s' reversing buckets worked over Joy_u 0..400 (`WaterjetParams.with_bucket`).
+
+    Table 2 is the paper's; below Joy_u 400 the engines idle at 690 rpm and the bucket goes from up
+    (Joy_u 400) through neutral (Joy_u 133, no net thrust) to full astern (Joy_u 0). The autopilot's
+    matching table is `UsvAutopilotParams.with_neutral`.
+    """
     p = params or UsvParams.paper()
-    wj = p.waterjet
-    if wj.joy_u_table[0] > 0:
-        wj = replace(wj, joy_u_table=(0.0,) + tuple(wj.joy_u_table), rpm_table=(0.0,) + tuple(wj.rpm_table))
-    return p.with_(waterjet=wj)
+    return p.with_(waterjet=p.waterjet.with_bucket(reverse))
 
 
 def run_usv_follow(path=None, current: Current | None = None, wind: Wind | None = None,

@@ -432,12 +432,12 @@ class UsvGuidanceNode(BaseNode):
     target_clear_m = 2.0
     period = 0.1
 
-    def __init__(self, lookahead_m, acceptance_radius_m, law, gain, speed_mps, planner, stop_decel_mps2=0.05,
+    def __init__(self, lookahead_m, acceptance_radius_m, law, gain, speed_mps, planner, stop_decel_mps2=0.025,
                  obstacle_memory_s: float = 60.0) -> None:
         self.la, self.R, self.law, self.gain, self.speed = lookahead_m, acceptance_radius_m, law, gain, speed_mps
         self.planner = planner
         self.decel = stop_decel_mps2
-        self.min_speed = min(1.2, speed_mps)
+        self.min_speed = min(0.3, speed_mps)
         self.los = None
         self.path = None
         self._t = None
@@ -538,11 +538,14 @@ class UsvControllerNode(BaseNode):
 
     def __init__(self, params, manual_timeout_s: float = 0.5) -> None:
         from ..control.usv_autopilot import UsvAutopilot
+        from ..navigation.current import CurrentEstimator
 
         self.ap = UsvAutopilot(params)
+        self.current = CurrentEstimator()
         self.manual_timeout_s = manual_timeout_s
         self._t = None
         self._mode = None
+        self._odo_t = None
 
 
     def step(self, t, inputs):
@@ -557,6 +560,10 @@ class UsvControllerNode(BaseNode):
         if odo is None or ms is None:
             return {}
         speed = odo.u if math.isfinite(odo.u) else 0.0
+        if self._odo_t is None or odo.stamp > self._odo_t:  # the current across the hull (navigation.current)
+            if self._odo_t is not None:
+                self.current.update(odo.yaw, odo.v, odo.stamp - self._odo_t)
+            self._odo_t = odo.stamp
         state = ms.state
         mode = "track" if state == "TRANSIT" else ("dp" if sp is not None and state != "MANUAL" else None)
         if mode != self._mode:
@@ -565,8 +572,9 @@ class UsvControllerNode(BaseNode):
         if mode == "track" and cmd is not None:
             j = self.ap.track(t, cmd.heading, cmd.speed_mps, odo.yaw, speed, dt)
         elif mode == "dp":
-            j = self.ap.hold(t, (sp.north, sp.east), (odo.north, odo.east), odo.yaw, speed, dt,
-                             hold_heading=sp.yaw)
+            # DP regulates the surge through the water: odometry gives it over ground
+            j = self.ap.hold(t, (sp.north, sp.east), (odo.north, odo.east), odo.yaw,
+                             self.current.water_surge(odo.yaw, speed), dt, hold_heading=sp.yaw)
         else:
             j = JoystickCommand(t, "usv", 0.0, 0.0)
         return {"/Joy_u": j, "/Joy_r": j}

@@ -15,9 +15,11 @@ so the hull drifts with the current). Thrust is computed from the speed through 
 
 State vector x (nx = 12): north, east, psi [m, m, rad], u_r, v_r, r [m/s, m/s, rad/s],
 rpm filter states (port x1, x2, stbd x1, x2), nozzle positions (port, stbd).
-Input vector (nu = 8): rpm commands (port, stbd) [rpm] after Table 2, nozzle commands
+Input vector (nu = 10): rpm commands (port, stbd) [rpm] after Table 2, nozzle commands
 (port, stbd) after Table 2 and the 0.25 s dead time, current (north, east) [m/s], wind air
-velocity (north, east) [m/s].
+velocity (north, east) [m/s], reversing-bucket net thrust fractions (port, stbd) after the same
+dead time (1 = bucket up, the paper's case; `WaterjetParams.with_bucket`). The bucket scales the
+jet's surge thrust only: tau_u = k_p T_p + k_s T_s, tau_r unchanged (Eq 13 otherwise).
 
 `usv_dynamics(t, x, u, params)` is the public f(t, x, u, p) on one state or a batch; `Usv` is
 the stateful simulator (lookups, exact dead time, fused numba RK4 for speed).
@@ -37,7 +39,7 @@ from .environment import Current, WindageParams, Wind
 from .waterjet import NOZZLE_ANGLE_PER_P, NOZZLE_SIGN, WaterjetParams, jet_forces, thrust_force
 
 NX = 12
-NU = 8
+NU = 10
 IX_N, IX_E, IX_PSI, IX_U, IX_V, IX_R = 0, 1, 2, 3, 4, 5
 IX_RPM_P, IX_RPM_S = 6, 8
 IX_NOZ_P, IX_NOZ_S = 10, 11
@@ -190,7 +192,7 @@ def _rotate(c, s, d):
 
 
 @njit(inline="always", **_JIT)
-def _f(x0, x1, x2, x3, x4, x5, x6, x7, x8, x9, x10, x11, u0, u1, u2, u3, u4, u5, u6, u7, p, c, s):
+def _f(x0, x1, x2, x3, x4, x5, x6, x7, x8, x9, x10, x11, u0, u1, u2, u3, u4, u5, u6, u7, u8, u9, p, c, s):
     """The model x' = f(x, u) for one boat (layouts in the module docstring), c, s = cos, sin psi.
 
     p = UsvParams.as_array(): 1/(m - X_udot), 1/(I_z - N_rdot), X_u, X_|u|u, N_r, N_|r|r,
@@ -217,7 +219,7 @@ def _f(x0, x1, x2, x3, x4, x5, x6, x7, x8, x9, x10, x11, u0, u1, u2, u3, u4, u5,
         ss = _sin_small(ang * ps)
     tp = fb * n_p * n_p * ep
     ts = fb * n_s * n_s * es
-    tau_u = tp + ts  # Eq 13
+    tau_u = u8 * tp + u9 * ts  # Eq 13, times the bucket's net thrust fractions
     tau_r = l_pivot * (sp * tp + ss * ts)
     # Wind (Fossen 2021 Sec 10.1.1) from the true wind in the body frame. The hull's own air
     # drag is already inside the field-identified Table 4 damping, so the boat's velocity is
@@ -241,12 +243,12 @@ def _f(x0, x1, x2, x3, x4, x5, x6, x7, x8, x9, x10, x11, u0, u1, u2, u3, u4, u5,
 
 @njit(**_JIT)
 def _deriv_soa(X, U, p, out):
-    """out[:, i] = f(X[:, i], U[:, i]) for every boat i (X (12, B), U (8, B))."""
+    """out[:, i] = f(X[:, i], U[:, i]) for every boat i (X (12, B), U (10, B))."""
     for i in range(X.shape[1]):
         psi = X[2, i]
         k = _f(X[0, i], X[1, i], X[2, i], X[3, i], X[4, i], X[5, i], X[6, i], X[7, i], X[8, i],
                X[9, i], X[10, i], X[11, i], U[0, i], U[1, i], U[2, i], U[3, i], U[4, i], U[5, i],
-               U[6, i], U[7, i], p, math.cos(psi), math.sin(psi))
+               U[6, i], U[7, i], U[8, i], U[9, i], p, math.cos(psi), math.sin(psi))
         for j in range(12):
             out[j, i] = k[j]
 
@@ -258,20 +260,21 @@ def _rk4_one(X, U, p, dt, i):
     x0, x1, x2, x3, x4, x5 = X[0, i], X[1, i], X[2, i], X[3, i], X[4, i], X[5, i]
     x6, x7, x8, x9, x10, x11 = X[6, i], X[7, i], X[8, i], X[9, i], X[10, i], X[11, i]
     u0, u1, u2, u3, u4, u5, u6, u7 = U[0, i], U[1, i], U[2, i], U[3, i], U[4, i], U[5, i], U[6, i], U[7, i]
+    u8, u9 = U[8, i], U[9, i]
     c, s = math.cos(x2), math.sin(x2)
-    a = _f(x0, x1, x2, x3, x4, x5, x6, x7, x8, x9, x10, x11, u0, u1, u2, u3, u4, u5, u6, u7, p, c, s)
+    a = _f(x0, x1, x2, x3, x4, x5, x6, x7, x8, x9, x10, x11, u0, u1, u2, u3, u4, u5, u6, u7, u8, u9, p, c, s)
     cb, sb = _rotate(c, s, h * a[2])
     b = _f(x0 + h * a[0], x1 + h * a[1], x2 + h * a[2], x3 + h * a[3], x4 + h * a[4], x5 + h * a[5],
            x6 + h * a[6], x7 + h * a[7], x8 + h * a[8], x9 + h * a[9], x10 + h * a[10], x11 + h * a[11],
-           u0, u1, u2, u3, u4, u5, u6, u7, p, cb, sb)
+           u0, u1, u2, u3, u4, u5, u6, u7, u8, u9, p, cb, sb)
     cc, sc = _rotate(c, s, h * b[2])
     e = _f(x0 + h * b[0], x1 + h * b[1], x2 + h * b[2], x3 + h * b[3], x4 + h * b[4], x5 + h * b[5],
            x6 + h * b[6], x7 + h * b[7], x8 + h * b[8], x9 + h * b[9], x10 + h * b[10], x11 + h * b[11],
-           u0, u1, u2, u3, u4, u5, u6, u7, p, cc, sc)
+           u0, u1, u2, u3, u4, u5, u6, u7, u8, u9, p, cc, sc)
     cd, sd = _rotate(c, s, dt * e[2])
     f = _f(x0 + dt * e[0], x1 + dt * e[1], x2 + dt * e[2], x3 + dt * e[3], x4 + dt * e[4],
            x5 + dt * e[5], x6 + dt * e[6], x7 + dt * e[7], x8 + dt * e[8], x9 + dt * e[9],
-           x10 + dt * e[10], x11 + dt * e[11], u0, u1, u2, u3, u4, u5, u6, u7, p, cd, sd)
+           x10 + dt * e[10], x11 + dt * e[11], u0, u1, u2, u3, u4, u5, u6, u7, u8, u9, p, cd, sd)
     w = dt / 6.0
     X[0, i] = x0 + w * (a[0] + 2.0 * b[0] + 2.0 * e[0] + f[0])
     X[1, i] = x1 + w * (a[1] + 2.0 * b[1] + 2.0 * e[1] + f[1])
@@ -315,34 +318,48 @@ def _interp(x, xp, fp):
 
 
 @njit(**_JIT)
-def _step_soa(X, U, buf, buf_i, jet_on, joy_u, joy_r, t_ju, t_rpm, t_jr, t_noz, p, dt):
-    """Table 2 lookups, the exact nozzle dead time (ring buffer `buf`, (B, D)) and one RK4 step.
+def _step_soa(X, U, buf, bbuf, buf_i, jet_on, joy_u, joy_r, t_ju, t_rpm, t_jr, t_noz, t_bj, t_bk, p, dt):
+    """Table 2 lookups, the exact nozzle and bucket dead time (ring buffers `buf`, `bbuf`, (B, D))
+    and one RK4 step.
 
-    Returns the next ring-buffer index; t_* are the Table 2 columns.
+    Returns the next ring-buffer index; t_* are the Table 2 columns and the bucket table.
     """
     nb = X.shape[1]
     d = buf.shape[1]
     for i in range(nb):
-        rpm = _interp(joy_u[i], t_ju, t_rpm)
+        ju = joy_u[i]
+        rpm = _interp(ju, t_ju, t_rpm)
+        bk = _interp(ju, t_bj, t_bk)
         jr = joy_r[i]
         noz = math.copysign(_interp(abs(jr), t_jr, t_noz), jr)
         U[0, i] = rpm * jet_on[0]
         U[1, i] = rpm * jet_on[1]
         if d == 0:
             U[2, i] = noz
+            U[8, i] = bk
         else:
             U[2, i] = buf[i, buf_i]
             buf[i, buf_i] = noz
+            U[8, i] = bbuf[i, buf_i]
+            bbuf[i, buf_i] = bk
         U[3, i] = U[2, i]
+        U[9, i] = U[8, i]
     _rk4_soa(X, U, p, dt)
     return 0 if d == 0 else (buf_i + 1) % d
 
 
 def usv_dynamics(t: float, x: ArrayLike, u: ArrayLike, params: UsvParams | NDArray) -> NDArray:
-    """Public f(t, x, u, params) -> x' for one state (12,) or a batch (B, 12); u (8,) or (B, 8)."""
+    """Public f(t, x, u, params) -> x' for one state (12,) or a batch (B, 12); u (10,) or (B, 10).
+
+    A u of 8 columns (no bucket fractions) means the bucket up (the paper's case).
+    """
     p = params.as_array() if isinstance(params, UsvParams) else np.asarray(params, dtype=float)
     xa = np.asarray(x, dtype=float)
     ua = np.asarray(u, dtype=float)
+    if ua.shape[-1] == NU - 2:
+        ua = np.concatenate([ua, np.ones(ua.shape[:-1] + (2,))], axis=-1)
+    if ua.shape[-1] != NU or xa.shape[-1] != NX:
+        raise ConfigError(f"usv_dynamics needs x (..., {NX}) and u (..., {NU}), got {xa.shape} and {ua.shape}")
     single = xa.ndim == 1
     x2 = np.atleast_2d(xa)
     X = np.ascontiguousarray(x2.T)
@@ -386,9 +403,11 @@ class Usv:
         self.x = self._X.T  # (B, 12) view: the state as users index it
         self._u = self._U.T
         self._buf = np.zeros((self.batch, self.delay_steps))
+        self._bbuf = np.ones((self.batch, self.delay_steps))
         wj = self.params.waterjet
         self._tabs = tuple(np.asarray(t, dtype=float) for t in (
-            wj.joy_u_table, wj.rpm_table, wj.joy_r_table, wj.nozzle_table))
+            wj.joy_u_table, wj.rpm_table, wj.joy_r_table, wj.nozzle_table, wj.bucket_joy_u_table,
+            wj.bucket_thrust_table))
         self._ju = np.zeros(self.batch)
         self._jr = np.zeros(self.batch)
         self._buf_i = 0
@@ -418,7 +437,10 @@ class Usv:
         self.x[:, IX_NOZ_P] = self.x[:, IX_NOZ_S] = nozzle_steady_position(noz)
         self._u[:, 0], self._u[:, 1] = rpm * self._jet_on[0], rpm * self._jet_on[1]  # as if held
         self._u[:, 2] = self._u[:, 3] = noz
+        bk = float(wj.bucket_thrust_fraction(joy_u))
+        self._u[:, 8] = self._u[:, 9] = bk
         self._buf[:] = noz  # the dead-time line holds the steady command
+        self._bbuf[:] = bk
         self._buf_i = 0
 
     def fail_jet(self, side: str) -> None:
@@ -435,7 +457,7 @@ class Usv:
         """
         self._ju[:] = joy_u
         self._jr[:] = joy_r
-        self._buf_i = _step_soa(self._X, self._U, self._buf, self._buf_i, self._jet_on,
+        self._buf_i = _step_soa(self._X, self._U, self._buf, self._bbuf, self._buf_i, self._jet_on,
                                   self._ju, self._jr, *self._tabs, self._p, self.dt)
         self.t += self.dt
         return self.state
@@ -474,13 +496,15 @@ def steady_surge(params: UsvParams, joy_u: float, joy_r: float = 0.0) -> float:
     wj = params.waterjet
     n = float(wj.rpm_command(joy_u))
     p = float(nozzle_steady_position(wj.nozzle_command(joy_r)))
-    eta = wj.eff_a * math.exp(wj.eff_b * abs(p))
+    eta = wj.eff_a * math.exp(wj.eff_b * abs(p)) * float(wj.bucket_thrust_fraction(joy_u))
 
     def g(u: float) -> float:
         f = thrust_force(n, u, wj.thrust_f0_n, wj.thrust_f1_ns_per_m, wj.thrust_n_ref_rpm)
         return 2.0 * f * eta - float(params.surge_damping(u))
 
-    return brentq(g, 0.0, 20.0, xtol=1e-12)
+    if eta == 0.0:
+        return 0.0
+    return brentq(g, 0.0, 20.0, xtol=1e-12) if eta > 0 else brentq(g, -20.0, 0.0, xtol=1e-12)
 
 
 def steady_yaw_rate(params: UsvParams, joy_u: float, joy_r: float) -> float:

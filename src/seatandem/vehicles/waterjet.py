@@ -21,7 +21,7 @@ forces in N, speeds in m/s, angles in rad.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numba import njit
@@ -72,6 +72,12 @@ class WaterjetParams:
     rpm_table: tuple[float, ...] = TABLE2_RPM
     joy_r_table: tuple[float, ...] = TABLE2_JOY_R
     nozzle_table: tuple[float, ...] = TABLE2_P_NOZZLE
+    #: Reversing bucket (beyond the paper, whose Table 1 is for "bucket in the full up position"):
+    #: Joy_u -> net thrust fraction of the jet, piecewise linear and clamped. The paper's default is
+    #: the bucket always up (fraction 1). `with_bucket` lowers it over Joy_u 0..400, below Table 2's
+    #: range, where the engine stays at Table 2's idle rpm.
+    bucket_joy_u_table: tuple[float, ...] = (0.0, 400.0)
+    bucket_thrust_table: tuple[float, ...] = (1.0, 1.0)
     _fit: tuple[float, float] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -90,6 +96,12 @@ class WaterjetParams:
                 raise ConfigError(f"waterjet.{nx} and waterjet.{ny} must have the same length >= 2")
             if any(b <= a for a, b in zip(xs, xs[1:])):
                 raise ConfigError(f"waterjet.{nx} must be strictly increasing, got {xs}")
+        bj, bk = self.bucket_joy_u_table, self.bucket_thrust_table
+        if len(bj) != len(bk) or len(bj) < 2 or any(b <= a for a, b in zip(bj, bj[1:])):
+            raise ConfigError("waterjet.bucket_joy_u_table must be strictly increasing with one "
+                              f"waterjet.bucket_thrust_table entry each, got {bj} and {bk}")
+        if any(not (-1.0 <= k <= 1.0) for k in bk) or any(b < a for a, b in zip(bk, bk[1:])):
+            raise ConfigError(f"waterjet.bucket_thrust_table must be non-decreasing in [-1, 1], got {bk}")
         if not (-2.0 / P_NOZZLE_MAX <= self.eff_b <= 0):
             raise ConfigError(f"waterjet.eff_b must be in [-2e-4, 0] (efficiency falls with |P|, to no less "
                               f"than exp(-2) at the end stop), got {self.eff_b}")
@@ -105,6 +117,26 @@ class WaterjetParams:
     def paper(cls) -> "WaterjetParams":
         """The AJ245 as identified in the paper (Eqs 10-12, Tables 1-2)."""
         return cls()
+
+    def with_bucket(self, reverse: float = 0.5) -> "WaterjetParams":
+        """The AJ245 with its reversing bucket worked over Joy_u 0..400 (an assumption beyond the paper).
+
+        Joy_u 400 -> bucket up (Table 1's thrust at the idle rpm of Table 2), Joy_u 0 -> bucket down,
+        net thrust -reverse x the gross jet thrust (waterjet astern thrust is typically 40-60 % of
+        ahead thrust); zero net thrust at Joy_u = 400 reverse / (1 + reverse). The nozzle's side force
+        is kept whatever the bucket does, so at the neutral bucket the boat turns on the spot, as
+        waterjet boats do in harbour (a simplification of the bucket's split flow). DP needs it:
+        the paper's hull has no sway dynamics, so the only way to stand still in a current is to face it,
+        and a wind from abaft that heading must be held off with astern thrust.
+        """
+        if not (math.isfinite(reverse) and 0.0 < reverse <= 1.0):
+            raise ConfigError(f"waterjet bucket reverse fraction must be in (0, 1], got {reverse}")
+        return replace(self, bucket_joy_u_table=(0.0, float(self.joy_u_table[0])),
+                       bucket_thrust_table=(-reverse, 1.0))
+
+    def bucket_thrust_fraction(self, joy_u: ArrayLike) -> NDArray:
+        """Net thrust fraction of the reversing bucket for Joy_u (1 = bucket up, < 0 = astern)."""
+        return np.interp(joy_u, self.bucket_joy_u_table, self.bucket_thrust_table)
 
     @property
     def thrust_f0_n(self) -> float:

@@ -44,10 +44,11 @@ def test_default_path_is_a_200m_leg_with_10m_spacing():
     assert np.allclose(np.diff(w[:, 0]), 10.0)
 
 
-@pytest.mark.parametrize("wind_from_deg", [90.0, 0.0])
+@pytest.mark.parametrize("wind_from_deg", [0.0, 45.0, 90.0, 135.0, 180.0, 225.0, 270.0, 315.0])
 def test_stops_at_last_waypoint_and_holds_dp(wind_from_deg):
     # Section 3.2.3: after the last waypoint the USV holds position in DP. 0.2 m/s current to the
-    # south (the field test's discharge direction, Section 4.3), 6 m/s wind across it / from ahead.
+    # south (the field test's discharge direction, Section 4.3), 6 m/s wind from every direction
+    # (225 deg, the field test's south-west wind, comes from abaft the current-facing bow).
     r = run_usv_follow(default_usv_path(100.0), Current(0.2, 180.0), Wind(6.0, wind_from_deg), "alos", 0,
                        dp_hold_s=120.0)
     m = r.metrics()

@@ -13,14 +13,12 @@ Choices where the paper is silent (documented here, checked in tests/sim/test_us
   boat turns on a >= 15 m radius. Acceptance radius R = 5 m (< the 10 m spacing; PAPER_NOTES).
 - Cruise 2 m/s through the water (Joy_u ~ 575); obstacles are seen within 60 m (the MRS1000's
   64 m range), kept on the planner's map once seen, and a new one triggers a re-plan.
-- DP (dp_hold_s > 0) runs the plant with Table 2 extended by a neutral (Joy_u 0 -> 0 rpm): with
-  the literal table the idle 690 rpm drives the hull at >= 0.88 m/s through the water (>= 15 m
-  turning circle), so no controller can hold a point. With the neutral, station keeping holds
-  well (0.1-0.3 m) when the wind is across or against the bow of the current-facing boat (wind
-  from ahead or abeam); for a wind with a component from astern or oblique (e.g. 6 m/s from
-  45/135/180/225/315 deg with the current to the south) it fails: the model's wind yaw moment
-  (Fossen c_n sin 2 gamma, beam-on stable) exceeds the nozzle's authority at the ~15-50 N of
-  thrust that holding needs, and no sway force exists to push back sideways.
+- DP (dp_hold_s > 0) runs the plant with the AJ245s' reversing buckets worked below Table 2's
+  range (`neutral_usv_params`, `WaterjetParams.with_bucket`: Joy_u 400 -> 0 lowers the bucket at
+  the 690 rpm idle, to astern thrust). With the literal Table 2 the idle 690 rpm drives the hull at
+  >= 0.88 m/s through the water, and without astern thrust a boat that has no sway dynamics (the
+  paper's model) cannot stand still when the wind comes from abaft the current-facing bow; with the
+  bucket DP holds within ~0.7 m for a 6 m/s wind from any direction in a 0.2 m/s current (tested).
 - ``reached``: guidance stopped with the true position within R (+ 3 sigma of the GNSS noise).
 """
 

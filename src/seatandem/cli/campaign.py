@@ -18,7 +18,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("scenario", metavar="SCENARIO", help="built-in scenario name or YAML file")
     p.add_argument("--runs", type=int, required=True, metavar="N", help="number of missions")
     p.add_argument("--vary", action="append", default=[], metavar="KEY=DIST",
-                   help="randomize a dotted scenario key, e.g. current.speed_mps=uniform(0,0.3) (repeatable)")
+                   help="randomize a dotted scenario key, e.g. environment.current.speed_mps=uniform(0,0.3) (repeatable)")
     p.add_argument("--vary-file", metavar="FILE", help="YAML mapping KEY: DIST (merged with --vary)")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--workers", type=int, metavar="K", help="worker processes on this machine (default: CPU count)")

@@ -28,7 +28,11 @@ def wilson_interval(k: int, n: int, z: float = Z95) -> tuple[float, float]:
     den = 1.0 + z * z / n
     centre = (p + z * z / (2 * n)) / den
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return max(0.0, centre - half), min(1.0, centre + half)
+    # exact ends for 0 and n successes (centre - half and centre + half are 0 and 1 there, up to
+    # rounding, which could leave the point estimate a hair outside its own interval)
+    lo = 0.0 if k <= 0 else max(0.0, centre - half)
+    hi = 1.0 if k >= n else min(1.0, centre + half)
+    return min(lo, p), max(hi, p)
 
 
 def _col(rows: list[dict], key: str) -> np.ndarray:
@@ -102,8 +106,8 @@ def write_campaign_report(rows: list[dict], out_dir: str | Path, title: str = "s
                 c = wilson_interval(k, n)
                 centres.append(0.5 * (a + b))
                 p.append(k / n)
-                lo.append(k / n - c[0])
-                hi.append(c[1] - k / n)
+                lo.append(max(0.0, k / n - c[0]))  # never negative (matplotlib refuses it)
+                hi.append(max(0.0, c[1] - k / n))
         ax.errorbar(centres, p, yerr=[lo, hi], fmt="o-", capsize=3)
         ax.axvline(10.0, color="grey", ls=":", label="sonar range 10 m")
         ax.legend()

@@ -1,7 +1,7 @@
 """Monte Carlo campaigns: N missions with randomized parameters, on a process pool or Dask.
 
 A campaign is a base scenario, a number of runs and a set of variations ``KEY=DIST``: KEY is a
-dotted path into the scenario (``current.speed_mps``, ``targets.0.north_m``, ``link.loss``), DIST
+dotted path into the scenario (``environment.current.speed_mps``, ``targets.0.north_m``, ``link.loss``), DIST
 one of
 
     0.3                      a constant
@@ -14,7 +14,8 @@ one of
 Run i draws its values from ``numpy.random.default_rng([campaign_seed, i])`` and runs the
 mission with seed ``campaign_seed + i``: a run is reproducible on its own, whatever executes
 it and in whatever order. Every variation is applied to the base scenario and validated before
-any run starts, so an unknown key or an impossible distribution fails at once.
+any run starts (`validate_spec`: the keys, the ends of each bounded distribution, every run's
+draws), so an unknown key or an impossible distribution fails at once.
 
 Each finished run is written as one Parquet file ``runs/run_NNNNN.parquet``; a campaign started
 again in the same directory skips the runs already there (the spec must match). A failed run is
@@ -128,7 +129,7 @@ def parse_vary(items: Iterable[str]) -> dict[str, Distribution]:
     out: dict[str, Distribution] = {}
     for item in items:
         if "=" not in item:
-            raise ConfigError(f"--vary takes KEY=DIST (e.g. current.speed_mps=uniform(0,0.3)), got {item!r}")
+            raise ConfigError(f"--vary takes KEY=DIST (e.g. environment.current.speed_mps=uniform(0,0.3)), got {item!r}")
         key, dist = item.split("=", 1)
         key = key.strip()
         if not re.fullmatch(r"[A-Za-z_][\w]*(\.[\w]+)*", key):
@@ -211,16 +212,52 @@ class CampaignSpec:
         return {"run": i, "seed": self.seed + i, "values": values, "scenario": scen}
 
 
+def _extremes(d: Distribution) -> list[tuple[str, Any]]:
+    """The values at the ends of a bounded distribution's support, with a label each."""
+    k, a = d.kind, d.args
+    if k == "const":
+        return [("value", a[0])]
+    if k == "uniform":  # draws lie in [LOW, HIGH)
+        return [("low end", a[0]), ("high end", float(np.nextafter(a[1], a[0])))]
+    if k == "randint":
+        return [("low end", a[0]), ("high end", a[1])]
+    if k == "choice":
+        return [("choice", v) for v in a]
+    return []  # normal, lognormal: unbounded; their draws are checked below
+
+
+def _key_path(key: str) -> str:
+    """``targets.0.north_m`` -> ``scenario.targets[0].north_m`` (the path a scenario error names)."""
+    return "scenario" + "".join(f"[{p}]" if p.isdigit() else f".{p}" for p in key.split("."))
+
+
 def validate_spec(spec: CampaignSpec, validate: Callable[[dict], Any]) -> None:
-    """Apply every variation to the base scenario and validate a few draws before any run."""
+    """Check the whole campaign before any run: keys, distribution supports and every run's draws.
+
+    1. every key exists in the base scenario (a ConfigError naming the unknown part);
+    2. a bounded distribution (constant, uniform, randint, choice) whose support leaves the key's
+       valid range is impossible whatever the draws (e.g. ``link.loss=uniform(0, 1.5)``): each end
+       is applied alone to the base scenario, and an error on that very key is reported;
+    3. every run's draws, applied together, make a valid scenario (the cross-key checks too).
+    """
     for k in spec.vary:
         set_path(copy.deepcopy(spec.base), k, 0)  # unknown keys fail here, with their path
-    for i in range(min(spec.runs, 5)):
+    for k, d in spec.vary.items():
+        for label, value in _extremes(d):
+            scen = copy.deepcopy(spec.base)
+            set_path(scen, k, value)
+            try:
+                validate(scen)
+            except UserError as exc:
+                if str(exc).startswith(_key_path(k)):
+                    raise ConfigError(f"--vary {k}={d.text}: {label} {value!r} is not a valid value: {exc}") from None
+    for i in range(spec.runs):
         t = spec.task(i)
         try:
             validate(t["scenario"])
         except UserError as exc:
-            raise ConfigError(f"run {i} of the campaign (values {t['values']}) is not a valid scenario: {exc}") from None
+            vals = ", ".join(f"{k}={v!r}" for k, v in t["values"].items())
+            raise ConfigError(f"--vary: run {i} draws {vals}, not a valid scenario: {exc}") from None
 
 
 def default_mission_runner(scenario: dict, seed: int) -> dict:
@@ -267,9 +304,15 @@ def run_task(task: dict, runner: Callable[[dict, int], dict] | None = None) -> d
         summary = runner(task["scenario"], task["seed"])
         row["error"] = ""
         for k, v in summary.items():
-            if isinstance(v, (list, tuple)):
-                for j, x in enumerate(v):
-                    row[f"{k}.{j}"] = x
+            if isinstance(v, np.generic):
+                v = v.item()
+            if isinstance(v, (list, tuple, np.ndarray)):
+                v = v.tolist() if isinstance(v, np.ndarray) else v
+                if all(_is_scalar(x) for x in v):
+                    for j, x in enumerate(v):
+                        row[f"{k}.{j}"] = x.item() if isinstance(x, np.generic) else x
+                else:  # nested or mixed (e.g. transitions [[t, "FROM", "TO"], ...]): one JSON column
+                    row[k] = json.dumps(v, default=_json_default)
             elif isinstance(v, dict):
                 continue
             else:
@@ -279,6 +322,18 @@ def run_task(task: dict, runner: Callable[[dict, int], dict] | None = None) -> d
         row["traceback"] = traceback.format_exc(limit=5)
     row["run_wall_time_s"] = time.perf_counter() - t0
     return row
+
+
+def _is_scalar(x: Any) -> bool:
+    return x is None or isinstance(x, (bool, int, float, str, np.generic))
+
+
+def _json_default(x: Any) -> Any:
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    return str(x)
 
 
 def _write_row(runs_dir: Path, row: dict) -> None:
@@ -381,6 +436,25 @@ def run_campaign(spec: CampaignSpec, out_dir: str | os.PathLike, *, workers: int
     return CampaignResult(out, read_results(out), ran=len(todo), skipped=spec.runs - len(todo), wall_time_s=wall)
 
 
+def _watch_parent(parent_pid: int, period_s: float = 0.5) -> None:
+    """Pool-worker initializer: exit when the campaign process is gone.
+
+    A worker of a ProcessPoolExecutor outlives a parent that dies without cleaning up (SIGKILL,
+    the OOM killer): it finishes its run for nothing (the parent writes the results) and then
+    waits on its call queue forever. A daemon thread checks the parent pid twice a second and
+    ends the worker; its unfinished run is run again when the campaign is resumed.
+    """
+    import threading
+
+    def watch() -> None:
+        while True:
+            time.sleep(period_s)
+            if os.getppid() != parent_pid:
+                os._exit(3)
+
+    threading.Thread(target=watch, name="campaign-parent-watch", daemon=True).start()
+
+
 def _execute(tasks: list[dict], runner, workers: int | None, scheduler: str | None):
     """Yield result rows as runs finish, from a process pool or a Dask cluster."""
     if not tasks:
@@ -407,7 +481,8 @@ def _execute(tasks: list[dict], runner, workers: int | None, scheduler: str | No
     import multiprocessing as mp
 
     ctx = mp.get_context("spawn")  # numba and threads do not survive fork well
-    with cf.ProcessPoolExecutor(max_workers=n, mp_context=ctx) as pool:
+    with cf.ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=_watch_parent,
+                                initargs=(os.getpid(),)) as pool:
         futures = [pool.submit(run_task, t, runner) for t in tasks]
         try:
             for fut in cf.as_completed(futures):

@@ -7,6 +7,8 @@ import math
 import numpy as np
 from numba import njit
 
+from ._fast import finish_hits, raycast_kernel
+
 
 @njit(cache=True)
 def assemble_echoes(t, refl, noise, t_water, clut_r, clut_q, rmin, rmax, max_e):
@@ -52,4 +54,51 @@ def assemble_echoes(t, refl, noise, t_water, clut_r, clut_q, rmin, rmax, max_e):
         for e in range(min(m, max_e)):
             R[e, i] = br[e]
             Q[e, i] = bq[e]
+    return R, Q
+
+
+@njit(cache=True)
+def cast_telegram(o, dirs_frd, c, s, cyl, sph, box, solid_of, optical_of, max_range):
+    """One telegram's rays: rotate the FRD ray directions (n, 3) by the yaw (c, s) into NED, cast
+    them (`_fast.raycast_kernel` + `_fast.finish_hits`, the same arithmetic as `World.raycast`).
+
+    Returns (dirs NED (n, 3), t (NaN: no hard hit), reflectivity optical * cos(incidence),
+    water (bool), number of hard hits).
+    """
+    n = dirs_frd.shape[0]
+    d = np.empty((n, 3))
+    for i in range(n):
+        x, y = dirs_frd[i, 0], dirs_frd[i, 1]
+        d[i, 0] = c * x - s * y
+        d[i, 1] = s * x + c * y
+        d[i, 2] = dirs_frd[i, 2]
+    t, kind, prim, cosb = raycast_kernel(o, d, cyl, sph, box, max_range)
+    t_out, solid, optical, cos_out, water = finish_hits(o, d, t, kind, prim, cosb, solid_of, optical_of, max_range)
+    refl = optical * cos_out
+    nh = 0
+    for i in range(n):
+        if not math.isnan(t_out[i]):
+            nh += 1
+    return d, t_out, refl, water, nh
+
+
+@njit(cache=True)
+def assemble_hits(t, refl, noise_h, rmin, rmax, max_e):
+    """`assemble_echoes` without water returns and clutter (their probabilities 0): the hard echo
+    per beam only. ``noise_h`` holds one range noise per hard hit, in ray order (NaN t: none)."""
+    n = t.shape[0]
+    R = np.full((max_e, n), np.nan)
+    Q = np.full((max_e, n), np.nan)
+    j = 0
+    for i in range(n):
+        ti = t[i]
+        if math.isnan(ti):
+            continue
+        nz = noise_h[j] if noise_h.shape[0] else 0.0
+        j += 1
+        if ti <= rmax * math.sqrt(max(refl[i], 0.0) / 0.9):
+            h = ti + nz
+            if h >= rmin and h <= rmax:
+                R[0, i] = h
+                Q[0, i] = 254.0 * min(max(refl[i] * min(1.0, (10.0 / max(h, 1e-3)) ** 2), 0.0), 1.0)
     return R, Q

@@ -37,6 +37,7 @@ from .world import World
 __all__ = ["Mrs1000Params", "Mrs1000", "CLUTTER_MAX_M"]
 
 CLUTTER_MAX_M = 10.0
+_EMPTY = np.zeros(0)
 
 
 @dataclass(frozen=True)
@@ -111,6 +112,9 @@ class Mrs1000:
         # ray directions per layer in FRD (x fwd, y stbd, z down) from FLU (cos el cos az, cos el sin az, sin el)
         ce, se = np.cos(el)[:, None], np.sin(el)[:, None]
         self._dirs_frd = np.stack([ce * np.cos(az), -ce * np.sin(az), -se * np.ones_like(az)], -1)
+        self._layer_dirs = [np.ascontiguousarray(self._dirs_frd[i]) for i in range(len(p.layers_deg))]
+        self._elev = [math.radians(a) for a in p.layers_deg]
+        self._inc = math.radians(p.step_deg)
 
     def sample(self, t: float, truth, world: World, rng: np.random.Generator) -> LidarScan | None:
         if t + 1e-9 < self.next_time:
@@ -130,52 +134,71 @@ class Mrs1000:
 
     def telegrams(self, pose, layers: list[int], world: World, rng: np.random.Generator,
                   stamp: float = 0.0) -> list[LidarScan]:
-        """Telegrams for the given layers from one pose, with one vectorized ray cast over all of them."""
-        p = self.params
-        pose = pose4(pose)
-        o = self.origin_ned(pose)
-        yaw = pose[3] + p.mount_yaw
-        c, s = math.cos(yaw), math.sin(yaw)
-        d = self._dirs_frd[layers]  # (L, n, 3)
-        dn = c * d[..., 0] - s * d[..., 1]
-        de = s * d[..., 0] + c * d[..., 1]
-        dirs = np.stack([dn, de, d[..., 2]], -1).reshape(-1, 3)
-        hits = world.raycast(o, dirs, p.range_max_m)
-        n_l, n_p = len(layers), p.n_points
-        N = hits.t.size
-        noise = np.zeros(N)
-        if p.range_noise_m > 0:
-            hit = np.flatnonzero(~np.isnan(hits.t))
-            noise[hit] = rng.normal(0.0, p.range_noise_m, hit.size)
-        t_water = np.full(N, np.nan)
-        if p.water_return_prob > 0:
-            with np.errstate(divide="ignore", invalid="ignore"):
-                tw = np.where(dirs[:, 2] > 0, -o[2] / dirs[:, 2], np.inf)
-            wr = hits.water & (rng.random(N) < p.water_return_prob) & (tw <= p.range_max_m)
-            t_water[wr] = tw[wr]
-        # clutter: near echoes (rain, fog), at most one of each per beam, kept if in front of the hard echo
-        rows_r, rows_q = [], []
-        for prob, mean in ((p.rain_prob, p.rain_mean_m), (p.fog_prob, p.fog_mean_m)):
-            if prob > 0:
-                sel = np.flatnonzero(rng.random(N) < prob)
-                rc = np.full(N, np.nan)
-                rq = np.full(N, np.nan)
-                r_sel = p.range_min_m + rng.exponential(mean, sel.size)
-                rc[sel] = np.where(r_sel < CLUTTER_MAX_M, r_sel, np.nan)
-                rq[sel] = rng.uniform(2, 20, sel.size)
-                rows_r.append(rc)
-                rows_q.append(rq)
-        clut_r = np.array(rows_r).reshape(len(rows_r), N)
-        clut_q = np.array(rows_q).reshape(len(rows_q), N)
-        from ._lidar_fast import assemble_echoes
+        """Telegrams for the given layers from one pose, with one ray cast over all of them.
 
-        R, Q = assemble_echoes(hits.t, hits.optical * hits.cos_incidence, noise, t_water, clut_r, clut_q,
-                               float(p.range_min_m), float(p.range_max_m), int(p.max_echoes))
+        Random draws, in this order: the range noise of the hard hits (one normal per hit, in ray
+        order), then, only when their probabilities are > 0, the water returns and the rain and fog
+        clutter.
+        """
+        from ._lidar_fast import assemble_echoes, assemble_hits, cast_telegram
+
+        p = self.params
+        n, e, dd, yaw0 = pose4(pose)
+        mx, my, mz = p.mount_xyz_frd
+        c0, s0 = math.cos(yaw0), math.sin(yaw0)
+        o = np.array([n + c0 * mx - s0 * my, e + s0 * mx + c0 * my, dd + mz])  # = origin_ned(pose)
+        yaw = yaw0 + p.mount_yaw
+        c, s = math.cos(yaw), math.sin(yaw)
+        layers = list(layers)
+        d_frd = self._layer_dirs[layers[0]] if len(layers) == 1 else \
+            np.ascontiguousarray(self._dirs_frd[layers].reshape(-1, 3))
+        cyl, sph, box, solid_of, optical_of = world._kernel_arrays
+        rmax = float(p.range_max_m)
+        dirs, t_hit, refl, water, nh = cast_telegram(o, d_frd, c, s, cyl, sph, box, solid_of, optical_of,
+                                                     float(min(rmax, 1e300)))
+        n_l, n_p = len(layers), p.n_points
+        N = t_hit.size
+        noise_h = rng.normal(0.0, p.range_noise_m, nh) if (p.range_noise_m > 0 and nh) else _EMPTY
+        clutter = p.rain_prob > 0 or p.fog_prob > 0
+        if p.water_return_prob <= 0 and not clutter:
+            R, Q = assemble_hits(t_hit, refl, noise_h, float(p.range_min_m), rmax, int(p.max_echoes))
+        else:
+            noise = np.zeros(N)
+            if noise_h.size:
+                noise[~np.isnan(t_hit)] = noise_h
+            t_water = np.full(N, np.nan)
+            if p.water_return_prob > 0:
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    tw = np.where(dirs[:, 2] > 0, -o[2] / dirs[:, 2], np.inf)
+                wr = water & (rng.random(N) < p.water_return_prob) & (tw <= p.range_max_m)
+                t_water[wr] = tw[wr]
+            # clutter: near echoes (rain, fog), at most one of each per beam, kept if in front of the hard echo
+            rows_r, rows_q = [], []
+            for prob, mean in ((p.rain_prob, p.rain_mean_m), (p.fog_prob, p.fog_mean_m)):
+                if prob > 0:
+                    sel = np.flatnonzero(rng.random(N) < prob)
+                    rc = np.full(N, np.nan)
+                    rq = np.full(N, np.nan)
+                    r_sel = p.range_min_m + rng.exponential(mean, sel.size)
+                    rc[sel] = np.where(r_sel < CLUTTER_MAX_M, r_sel, np.nan)
+                    rq[sel] = rng.uniform(2, 20, sel.size)
+                    rows_r.append(rc)
+                    rows_q.append(rq)
+            clut_r = np.array(rows_r).reshape(len(rows_r), N)
+            clut_q = np.array(rows_q).reshape(len(rows_q), N)
+            R, Q = assemble_echoes(t_hit, refl, noise, t_water, clut_r, clut_q,
+                                   float(p.range_min_m), rmax, int(p.max_echoes))
+        inc = self._inc
+        st = float(stamp)
+        if n_l == 1:
+            L = layers[0]
+            return [LidarScan(stamp=st, frame_id=p.frame_id, layer=int(L), elevation=self._elev[L],
+                              angle_min=p.angle_min, angle_increment=inc, ranges_m=R, rssi=Q,
+                              range_min_m=p.range_min_m, range_max_m=p.range_max_m)]
         R = R.reshape(p.max_echoes, n_l, n_p)
         Q = Q.reshape(p.max_echoes, n_l, n_p)
-        inc = math.radians(p.step_deg)
-        return [LidarScan(stamp=float(stamp), frame_id=p.frame_id, layer=int(L),
-                          elevation=math.radians(p.layers_deg[L]), angle_min=p.angle_min, angle_increment=inc,
+        return [LidarScan(stamp=st, frame_id=p.frame_id, layer=int(L),
+                          elevation=self._elev[L], angle_min=p.angle_min, angle_increment=inc,
                           ranges_m=R[:, i, :], rssi=Q[:, i, :], range_min_m=p.range_min_m,
                           range_max_m=p.range_max_m) for i, L in enumerate(layers)]
 

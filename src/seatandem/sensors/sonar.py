@@ -50,6 +50,7 @@ from .world import World
 __all__ = ["MicronParams", "MicronSonar", "run_sonar", "STEPS_DEG", "pose4"]
 
 STEPS_DEG = (0.45, 0.9, 1.8, 3.6)
+_EMPTY = np.zeros(0)
 
 
 def pose4(truth) -> tuple[float, float, float, float]:
@@ -167,6 +168,9 @@ class MicronSonar:
             lvl = p.ring_level_db - (p.ring_level_db - p.noise_floor_db) * self._r / p.ring_range_m
             ring = np.where(self._r < p.ring_range_m, 10 ** ((lvl - p.gain_db) / 10), 0.0)
         self._floor = noise + ring  # noise floor + near-field ringing, diffuse
+        self._wh, self._wv = math.radians(p.beam_h_deg), math.radians(p.beam_v_deg)
+        self._tilt = math.radians(p.tilt_deg)
+        self._tan_cull = math.tan(1.5 * self._wh)
 
     @property
     def bearing(self) -> float:
@@ -207,62 +211,37 @@ class MicronSonar:
 
     def mean_power(self, pose, bearing: float, world: World) -> tuple[NDArray, NDArray]:
         """Expected per-bin (solid, diffuse) backscatter cross-sections [m^2] before speckle and noise."""
+        P, D, _ = self._mean_power(pose, bearing, world)
+        return P, D
+
+    def _mean_power(self, pose, bearing: float, world: World) -> tuple[NDArray, NDArray, bool]:
+        from ._sonar_fast import mean_power_kernel
+
         p = self.params
         nb = p.n_bins
-        dr = p.range_m / nb
-        r = self._r
         ps = self.head_position(pose)
         az = pose[3] + p.mount_yaw + bearing
-        tilt = math.radians(p.tilt_deg)
-        wh, wv = math.radians(p.beam_h_deg), math.radians(p.beam_v_deg)
         ca, sa = math.cos(az), math.sin(az)
-        # --- solids: cheap cull to the horizontal beam (|th_h| < 1.5 beam widths), then exact
-        P = np.zeros(nb)
         sc = world.scatterers
-        if sc.points.shape[0]:
-            dv = sc.points - ps
-            along = dv[:, 0] * ca + dv[:, 1] * sa
-            across = -dv[:, 0] * sa + dv[:, 1] * ca
-            m = (along > 1e-6) & (np.abs(across) < along * math.tan(1.5 * wh)) & (along < p.range_m)
-            if m.any():
-                dv, nrm, sig, al, ac = dv[m], sc.normals[m], sc.sigma[m], along[m], across[m]
-                rr = np.sqrt(np.einsum("ij,ij->i", dv, dv))
-                hor = np.hypot(al, ac)
-                th = ac / al  # |th| < 4.5 deg: tan(th) = th within 0.2 %
-                tv = np.arctan2(dv[:, 2], hor) - tilt
-                cosi = -np.einsum("ij,ij->i", nrm, dv) / rr
-                g = np.exp(-0.3 * math.log(10) * ((2 * th / wh) ** 2 + (2 * tv / wv) ** 2))
-                w = np.where((cosi > 0) & (rr < p.range_m), sig * cosi * cosi * g, 0.0)
-                P = np.bincount(np.minimum((rr / dr).astype(np.int64), nb - 1), weights=w, minlength=nb)
-        # --- bottom and surface where the vertical beam meets them (Lambert's law)
-        dth = 1.066 * wh
-        k = 0.3 * math.log(10) * (2 / wv) ** 2
+        # solids: cheap cull to the horizontal beam (|th_h| < 1.5 beam widths), then exact
         h = max(world.depth_at(ps[0], ps[1]) - ps[2], 0.05)
         s = world.slope_north * ca + world.slope_east * sa
-        x = np.minimum(h / (r * math.sqrt(1 + s * s)), 1.0)  # sin(grazing)
-        phi = math.atan(s) + np.arcsin(x)  # depression of the ray that meets the bottom
-        cosb = np.maximum(np.sqrt(1 - x * x), self._cos_floor)
-        D = np.where(x < 1, 10 ** (world.bottom_db / 10) * x * x * self._foot / cosb * np.exp(-k * (phi - tilt) ** 2), 0.0)
-        hs = ps[2]
-        if hs > 0:
-            xs = np.minimum(hs / r, 1.0)
-            bs = np.arcsin(xs)
-            cbs = np.maximum(np.sqrt(1 - xs * xs), self._cos_floor)
-            D += np.where(xs < 1, 10 ** (world.surface_db / 10) * xs * xs * self._foot / cbs
-                          * np.exp(-k * (bs + tilt) ** 2), 0.0)
-        return P, D
+        return mean_power_kernel(sc.points, sc.normals, sc.sigma, ps, ca, sa, float(p.range_m), nb,
+                                 p.range_m / nb, self._tan_cull, self._tilt, self._wh, self._wv, self._r,
+                                 self._foot, self._cos_floor, float(h), float(s),
+                                 float(10 ** (world.bottom_db / 10)), float(10 ** (world.surface_db / 10)))
 
     def ping(self, pose, bearing: float, world: World, rng: np.random.Generator) -> NDArray[np.uint8]:
         """Intensities (n_bins,) uint8 of one ping at head bearing ``bearing`` [rad] from ``pose``."""
+        from ._sonar_fast import intensities_kernel
+
         p = self.params
-        P, D = self.mean_power(pose, bearing, world)
+        P, D, anyp = self._mean_power(pose, bearing, world)
         mshape = p.nakagami_m
-        pm = (D + self._floor) * rng.standard_exponential(P.size)
-        if P.any():
-            pm += P * rng.gamma(mshape, 1.0 / mshape, P.size)
-        level = np.clip(p.gain_db + 10 * np.log10(pm), 0.0, 80.0)
-        v = np.clip((level - p.ad_low_db) * (255.0 / p.ad_span_db), 0.0, 255.0)
-        return np.rint(v).astype(np.uint8)
+        expo = rng.standard_exponential(P.size)
+        gam = rng.gamma(mshape, 1.0 / mshape, P.size) if anyp else _EMPTY
+        return intensities_kernel(P, D, self._floor, expo, gam, float(p.gain_db), float(p.ad_low_db),
+                                  float(p.ad_span_db))
 
 
 def run_sonar(sonar: MicronSonar, world: World, pose_at: Callable[[float], tuple], t_end: float,

@@ -135,11 +135,13 @@ def localize_kernel(pts, poses, per_point, merge_d, gap_tol, split_d, min_points
 
 
 @njit(cache=True)
-def project_kernel(R, trig, rmin, rmax, last, gap):
+def project_kernel(R, trig, rmin, rmax, last, gap, mount, ax, ay, c, s):
     """Echo selection + range gate + 3-D -> 2-D for telegrams R (e, L, n) on one azimuth grid.
 
-    trig (L, n, 2) = cos(el) (cos az, sin az). Returns (points (L*(n+gap), 2) with NaN rows,
-    bad) where bad is True if a range is negative or infinite (the caller raises).
+    trig (L, n, 2) = cos(el) (cos az, sin az). With ``mount`` the points move into the vehicle
+    frame: (ax + c x - s y, ay + s x + c y) (see `lidar.lidar_points_2d`). Returns (points
+    (L*(n+gap), 2) with NaN rows, bad) where bad is True if a range is negative or infinite
+    (the caller raises).
     """
     e, L, n = R.shape
     out = np.full((L * (n + gap), 2), np.nan)
@@ -156,9 +158,83 @@ def project_kernel(R, trig, rmin, rmax, last, gap):
                     r = v
                     break
             if r >= rmin and r <= rmax:
-                out[base + k, 0] = r * trig[l, k, 0]
-                out[base + k, 1] = r * trig[l, k, 1]
+                x = r * trig[l, k, 0]
+                y = r * trig[l, k, 1]
+                if mount:
+                    out[base + k, 0] = ax + c * x - s * y
+                    out[base + k, 1] = ay + s * x + c * y
+                else:
+                    out[base + k, 0] = x
+                    out[base + k, 1] = y
     return out, bad
+
+
+@njit(cache=True)
+def obstacle_groups_kernel(pts, poses, per_point, gap_tol, split_d, split_angle, sx, sy, min_points):
+    """`detection.group_points` (same formulas: Eqs 15-18, the gap and adaptive-breakpoint splits)
+    followed by the point-count filter: per kept group its Eq 17 origin and its (north, east)
+    box. pts (n, 2) FLU with NaN rows, poses (n, 3) or (1, 3).
+
+    Returns (origins (g, 2), lo (g, 2), hi (g, 2)).
+    """
+    n = pts.shape[0]
+    ned = np.empty((n, 2))
+    idx = np.empty(n, np.int64)
+    m = 0
+    c, s = math.cos(poses[0, 2]), math.sin(poses[0, 2])
+    for k in range(n):
+        x, y = pts[k, 0], pts[k, 1]
+        if math.isnan(x) or math.isnan(y):
+            continue
+        p = 0
+        if per_point:
+            p = k
+            c, s = math.cos(poses[p, 2]), math.sin(poses[p, 2])
+        x_obs = c * x + s * y  # Eq 15-16
+        y_obs = -s * x + c * y
+        ned[m, 0] = poses[p, 0] + x_obs  # Eq 17-18
+        ned[m, 1] = poses[p, 1] - y_obs
+        idx[m] = k
+        m += 1
+    org = np.empty((m, 2))
+    lo = np.empty((m, 2))
+    hi = np.empty((m, 2))
+    g = 0
+    q0 = 0
+    finite_split = split_d < np.inf
+    for q in range(1, m + 1):
+        brk = q == m
+        if not brk:
+            brk = idx[q] - idx[q - 1] > gap_tol + 1
+            if finite_split:
+                step = math.hypot(ned[q, 0] - ned[q - 1, 0], ned[q, 1] - ned[q - 1, 1])
+                thr = split_d
+                if split_angle > 0:  # detection._split_threshold
+                    a0, a1 = pts[idx[q - 1], 0] - sx, pts[idx[q - 1], 1] - sy
+                    b0, b1 = pts[idx[q], 0] - sx, pts[idx[q], 1] - sy
+                    dphi = abs(math.atan2(a0 * b1 - a1 * b0, a0 * b0 + a1 * b1))
+                    if dphi < split_angle:
+                        thr = math.hypot(a0, a1) * math.sin(dphi) / math.sin(split_angle - dphi) + split_d
+                    else:
+                        thr = -1.0
+                if step > thr:
+                    brk = True
+        if brk:
+            if q - q0 >= min_points:
+                org[g, 0] = 0.5 * (ned[q0, 0] + ned[q - 1, 0])
+                org[g, 1] = 0.5 * (ned[q0, 1] + ned[q - 1, 1])
+                lo[g, 0], lo[g, 1] = ned[q0, 0], ned[q0, 1]
+                hi[g, 0], hi[g, 1] = ned[q0, 0], ned[q0, 1]
+                for j in range(q0 + 1, q):
+                    for a in range(2):
+                        v = ned[j, a]
+                        if v < lo[g, a]:
+                            lo[g, a] = v
+                        if v > hi[g, a]:
+                            hi[g, a] = v
+                g += 1
+            q0 = q
+    return org[:g], lo[:g], hi[:g]
 
 
 @njit(cache=True)

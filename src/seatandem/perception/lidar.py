@@ -52,9 +52,10 @@ def check_scan(scan: LidarScan) -> tuple[NDArray, NDArray]:
         raise InputError(f"lidar scan: ranges must be (echoes, points) with points > 0, got {r.shape}")
     if q.shape != r.shape:
         raise InputError(f"lidar scan: rssi shape {q.shape} differs from ranges shape {r.shape}")
-    if np.isinf(r).any() or (r[np.isfinite(r)] < 0).any():
+    # NaN (no echo) passes (comparisons with NaN are False); negative ranges, -inf and +inf fail
+    if (r < 0).any() or (r == math.inf).any():
         raise InputError("lidar scan: ranges must be >= 0 or NaN (no echo)")
-    if not all(math.isfinite(v) for v in (el, a0, da)):
+    if not (math.isfinite(el) and math.isfinite(a0) and math.isfinite(da)):
         raise InputError("lidar scan: elevation and angles must be finite")
     return r, q
 
@@ -175,11 +176,20 @@ def stack_layers(scans: list[LidarScan], poses: list, cfg: DetectionConfig,
     else:
         from ._fast import project_kernel
 
+        mx, my, myaw = mount
+        moved = not (mx == 0.0 and my == 0.0 and myaw == 0.0)
+        ax = ay = 0.0
+        if moved:  # the mount transform inside the kernel (same arithmetic as the numpy path below)
+            arm = frames.flu_to_frd(np.array([mx, my]))
+            ax, ay = float(arm[0]), float(arm[1])
         flat, bad = project_kernel(R, trig, float(cfg.lidar_min_range_m), float(cfg.lidar_max_range_m),
-                                   cfg.lidar_echo == "last", gap)
+                                   cfg.lidar_echo == "last", gap, moved, ax, ay, math.cos(-myaw), math.sin(-myaw))
         if bad:
             raise InputError("lidar scan: ranges must be >= 0 or NaN (no echo)")
-        out = flat.reshape(len(scans), n + gap, 2)
+        pts = flat
+        if same_pose:
+            return pts, np.asarray(pt[0])
+        return pts, np.repeat(np.asarray(pt), n + gap, axis=0)
     mx, my, myaw = mount
     if not (mx == 0.0 and my == 0.0 and myaw == 0.0):
         arm = frames.flu_to_frd(np.array([mx, my]))
@@ -204,6 +214,11 @@ def lidar_targets(scans: list[LidarScan], poses: list, cfg: DetectionConfig | No
     if pts.shape[0] == 0:
         return []
     st = float(stamp if stamp is not None else max(s.stamp for s in scans))
+    return _targets_from_points(pts, ps, cfg, mount, st)
+
+
+def _targets_from_points(pts: NDArray, ps: NDArray, cfg: DetectionConfig, mount: tuple[float, float, float],
+                         st: float) -> list[Target]:
     # the points come from stack_layers (finite or NaN rows, validated poses): skip the re-check
     return _localize_fast(pts, ps, cfg.merge_distance_m, cfg.gap_tolerance, cfg.lidar_split_distance_m,
                           cfg.lidar_min_points, math.radians(cfg.lidar_split_angle_deg), _arm(mount), st, "ned")
@@ -220,15 +235,22 @@ def lidar_obstacles(scans: list[LidarScan], poses: list, cfg: DetectionConfig | 
     cfg = cfg or DetectionConfig()
     st = float(stamp if stamp is not None else (max(s.stamp for s in scans) if scans else 0.0))
     pts, ps = stack_layers(scans, poses, cfg, mount)
+    return _obstacles_from_points(pts, ps, cfg, mount, st)
+
+
+def _obstacles_from_points(pts: NDArray, ps: NDArray, cfg: DetectionConfig, mount: tuple[float, float, float],
+                           st: float) -> ObstacleList:
     if pts.shape[0] == 0:
         return ObstacleList(st, "ned", [])
-    grp = group_points(pts, ps, cfg.gap_tolerance, cfg.lidar_split_distance_m, math.radians(cfg.lidar_split_angle_deg),
-                       _arm(mount))
-    if len(grp) == 0:
-        return ObstacleList(st, "ned", [])
-    keep = grp.counts >= cfg.lidar_min_points
-    lo, hi = grp.bbox()
-    lo, hi, org = lo[keep], hi[keep], grp.origins[keep]
+    from ._fast import obstacle_groups_kernel
+
+    # `detection.group_points` + the point-count filter, in one kernel (the points come from
+    # stack_layers: finite or NaN rows, validated poses)
+    sx, sy = _arm(mount)
+    org, lo, hi = obstacle_groups_kernel(np.ascontiguousarray(pts), np.ascontiguousarray(ps.reshape(-1, 3)),
+                                         ps.ndim == 2, int(cfg.gap_tolerance), float(cfg.lidar_split_distance_m),
+                                         float(math.radians(cfg.lidar_split_angle_deg)), sx, sy,
+                                         int(cfg.lidar_min_points))
     if lo.shape[0] == 0:
         return ObstacleList(st, "ned", [])
     labels = _merge_labels(org, cfg.merge_distance_m)
@@ -306,7 +328,10 @@ class LidarDetector:
             return None
         scans, poses = self._scans, self._poses
         self._scans, self._poses = [], []
-        raw = lidar_targets(scans, poses, self.cfg, mount=self.mount)
-        st = max(s.stamp for s in scans)
-        tg = self.confirmer.update(raw, st) if self.cfg.confirm else raw
-        return LidarFrame(scans, poses, tg, raw, lidar_obstacles(scans, poses, self.cfg, mount=self.mount))
+        cfg = self.cfg
+        # one projection of the frame for both the targets and the obstacle list
+        pts, ps = stack_layers(scans, poses, cfg, self.mount)
+        st = float(max(s.stamp for s in scans))
+        raw = _targets_from_points(pts, ps, cfg, self.mount, st) if pts.shape[0] else []
+        tg = self.confirmer.update(raw, st) if cfg.confirm else raw
+        return LidarFrame(scans, poses, tg, raw, _obstacles_from_points(pts, ps, cfg, self.mount, st))

@@ -27,6 +27,13 @@ __all__ = ["SonarDetector", "SonarSweep", "pose_tuple"]
 
 def pose_tuple(pose) -> tuple[float, float, float]:
     """(north, east, yaw) from an `Odometry`-like object (attributes) or a sequence of 3 (or 4: n, e, d, yaw)."""
+    if type(pose) is tuple and len(pose) == 3:  # the common case (the stacks' poses), no numpy
+        try:
+            out = (float(pose[0]), float(pose[1]), float(pose[2]))
+        except (TypeError, ValueError):
+            out = None
+        if out is not None and math.isfinite(out[0]) and math.isfinite(out[1]) and math.isfinite(out[2]):
+            return out
     if hasattr(pose, "north") and hasattr(pose, "yaw"):
         out = (float(pose.north), float(pose.east), float(pose.yaw))
     else:

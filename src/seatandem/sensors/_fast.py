@@ -15,7 +15,18 @@ def raycast_kernel(o, d, cyl, sph, box, max_range):
 
     Returns t (inf: none), kind (0 cyl, 1 sph, 2 box, -1 none), primitive index, |cos incidence|.
     """
+    return raycast_core(o, d, np.empty(0), 0.0, cyl, sph, box, max_range)
+
+
+@njit(cache=True)
+def raycast_core(o, d, az0, dyaw, cyl, sph, box, max_range):
+    """`raycast_kernel`; with ``az0`` (one per ray, else empty) the rays' horizontal bearings are
+    taken as az0 + dyaw instead of atan2(d_e, d_n) (a fan of rays rotated by dyaw: the bearing
+    of a rotated ray, to rounding). The bearing only picks the ray's bucket of the bearing cull,
+    whose primitives are padded by a bucket on each side, so the hits are the same.
+    """
     nr = d.shape[0]
+    fan = az0.shape[0] == nr and nr > 0
     t_best = np.full(nr, np.inf)
     kind = np.full(nr, -1, np.int64)
     prim = np.full(nr, -1, np.int64)
@@ -71,7 +82,8 @@ def raycast_kernel(o, d, cyl, sph, box, max_range):
         a = dx * dx + dy * dy
         best = max_range
         if a > 1e-24:
-            kb = int(math.floor((math.atan2(dy, dx) + math.pi) / wbk)) % NBK
+            ang = az0[i] + dyaw if fan else math.atan2(dy, dx)
+            kb = int(math.floor((ang + math.pi) / wbk)) % NBK
             m0, m1 = count[kb], count[kb + 1]
         else:  # a vertical ray: test everything
             kb = -1

@@ -7,7 +7,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ._fast import finish_hits, raycast_kernel
+from ._fast import finish_hits, raycast_core
 
 
 @njit(cache=True)
@@ -58,9 +58,11 @@ def assemble_echoes(t, refl, noise, t_water, clut_r, clut_q, rmin, rmax, max_e):
 
 
 @njit(cache=True)
-def cast_telegram(o, dirs_frd, c, s, cyl, sph, box, solid_of, optical_of, max_range):
+def cast_telegram(o, dirs_frd, az_frd, yaw, c, s, cyl, sph, box, solid_of, optical_of, max_range):
     """One telegram's rays: rotate the FRD ray directions (n, 3) by the yaw (c, s) into NED, cast
     them (`_fast.raycast_kernel` + `_fast.finish_hits`, the same arithmetic as `World.raycast`).
+    ``az_frd`` (n,): the bearings atan2(y, x) of the FRD directions (the bearing cull's buckets
+    from az_frd + yaw, see `_fast.raycast_core`).
 
     Returns (dirs NED (n, 3), t (NaN: no hard hit), reflectivity optical * cos(incidence),
     water (bool), number of hard hits).
@@ -72,7 +74,7 @@ def cast_telegram(o, dirs_frd, c, s, cyl, sph, box, solid_of, optical_of, max_ra
         d[i, 0] = c * x - s * y
         d[i, 1] = s * x + c * y
         d[i, 2] = dirs_frd[i, 2]
-    t, kind, prim, cosb = raycast_kernel(o, d, cyl, sph, box, max_range)
+    t, kind, prim, cosb = raycast_core(o, d, az_frd, yaw, cyl, sph, box, max_range)
     t_out, solid, optical, cos_out, water = finish_hits(o, d, t, kind, prim, cosb, solid_of, optical_of, max_range)
     refl = optical * cos_out
     nh = 0

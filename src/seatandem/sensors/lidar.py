@@ -113,6 +113,7 @@ class Mrs1000:
         ce, se = np.cos(el)[:, None], np.sin(el)[:, None]
         self._dirs_frd = np.stack([ce * np.cos(az), -ce * np.sin(az), -se * np.ones_like(az)], -1)
         self._layer_dirs = [np.ascontiguousarray(self._dirs_frd[i]) for i in range(len(p.layers_deg))]
+        self._layer_az = [np.arctan2(d[:, 1], d[:, 0]) for d in self._layer_dirs]  # bearings in FRD
         self._elev = [math.radians(a) for a in p.layers_deg]
         self._inc = math.radians(p.step_deg)
 
@@ -150,12 +151,15 @@ class Mrs1000:
         yaw = yaw0 + p.mount_yaw
         c, s = math.cos(yaw), math.sin(yaw)
         layers = list(layers)
-        d_frd = self._layer_dirs[layers[0]] if len(layers) == 1 else \
-            np.ascontiguousarray(self._dirs_frd[layers].reshape(-1, 3))
+        if len(layers) == 1:
+            d_frd, az_frd = self._layer_dirs[layers[0]], self._layer_az[layers[0]]
+        else:
+            d_frd = np.ascontiguousarray(self._dirs_frd[layers].reshape(-1, 3))
+            az_frd = np.concatenate([self._layer_az[i] for i in layers])
         cyl, sph, box, solid_of, optical_of = world._kernel_arrays
         rmax = float(p.range_max_m)
-        dirs, t_hit, refl, water, nh = cast_telegram(o, d_frd, c, s, cyl, sph, box, solid_of, optical_of,
-                                                     float(min(rmax, 1e300)))
+        dirs, t_hit, refl, water, nh = cast_telegram(o, d_frd, az_frd, yaw, c, s, cyl, sph, box, solid_of,
+                                                     optical_of, float(min(rmax, 1e300)))
         n_l, n_p = len(layers), p.n_points
         N = t_hit.size
         noise_h = rng.normal(0.0, p.range_noise_m, nh) if (p.range_noise_m > 0 and nh) else _EMPTY

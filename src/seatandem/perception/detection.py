@@ -74,6 +74,11 @@ def beam_peak(ranges_m: ArrayLike, intensities: ArrayLike, blanking_m: float = 1
     r, i = _check_beam_arrays(ranges_m, intensities)
     if r.ndim != 1 or i.ndim != 1:
         raise InputError(f"beam_peak takes one beam (1-D arrays), got {r.shape} and {i.shape}; use sweep_peaks")
+    if i.dtype == np.uint8:  # the device's format: the kernel of `sweep_peaks` (same result, ties included)
+        from ._fast import peaks_u8_kernel
+
+        return float(peaks_u8_kernel(np.ascontiguousarray(i).reshape(1, -1), np.ascontiguousarray(r),
+                                     float(blanking_m), float(threshold), math.inf)[0])
     keep = r >= blanking_m  # Algorithm 1, lines 2-7: remove bins with d < 1.5 m
     if not keep.any():
         return math.nan

@@ -47,6 +47,7 @@ EXCHANGE_USV_TO_AUV = USV_TO_AUV + ("/usbl_fix",)
 EXCHANGE_AUV_TO_USV = AUV_TO_USV
 
 RECORD_PERIOD_S = 0.1
+_WARM = False  # the numba kernels are loaded (MissionRunner._warm_kernels)
 
 
 @dataclass
@@ -199,6 +200,50 @@ class MissionRunner:
         self._usv_prev = self._pose_usv()
         self._auv_prev = self._pose_auv()
         self.wall_time_s = 0.0
+        self._warm_kernels()
+
+    def _warm_kernels(self) -> None:
+        """Load the sensors' and the perception's numba kernels now (from the on-disk cache, once per
+        process and signature) rather than at their first use in the middle of the mission.
+
+        Runs the real code paths on the start poses with a throwaway Generator and discards the
+        outputs: no seeded Generator, sensor, bus or stack state is touched.
+        """
+        global _WARM
+        if _WARM:
+            return
+        _WARM = True
+        from ..messages import SonarBeam
+        from ..perception.lidar import lidar_obstacles, lidar_targets
+        from ..perception.sonar import SonarDetector
+
+        g = np.random.default_rng(0)
+        up, ap = self._pose_usv(), self._pose_auv()
+        lid = self.lidar
+        scans = lid.telegrams(up, list(range(len(lid.params.layers_deg))), self.world, g)
+        # the detection node's path: one telegram at a time, each with its own pose
+        scans = [lid.telegrams(up, [i], self.world, g)[0] for i in range(len(scans))]
+        node = self.usv_stack.node("lidar_detection")
+        for poses in ([up[:2] + up[3:]] * len(scans), [(up[0] + 0.1 * i, up[1], up[3]) for i in range(len(scans))]):
+            lidar_targets(scans, poses, node.det.cfg, mount=node.det.mount)
+            lidar_obstacles(scans, poses, node.det.cfg, mount=node.det.mount)
+        son = self.sonar
+        sd = SonarDetector(self.auv_stack.node("target_detection").det.cfg)
+        bearings = son.params.bearings
+        for b in list(bearings[:3]) + list(bearings[2::-1]):
+            inten = son.ping(ap, float(b), self.world, g)
+            sd.add(SonarBeam(stamp=0.0, frame_id=son.params.frame_id, bearing=float(b), ranges_m=son._r.copy(),
+                             intensities=inten, range_max_m=son.params.range_m), (ap[0], ap[1], ap[3]))
+        # the AUV filter's kernels, through its public inputs on a throwaway filter
+        from ..navigation.ekf import AuvPositionFilter
+
+        filt = AuvPositionFilter(self.auv_stack.node("navigation").filt.params)
+        cov = np.diag([1.0, 1.0, 1.0, 0.1, 0.1, 0.1])
+        for tf in (0.0, 0.1):
+            filt.on_usbl(Odometry(tf, "ned", ap[0], ap[1], ap[2], covariance=cov))
+        filt.step(0.2)
+        filt.on_usbl(Odometry(0.25, "ned", ap[0], ap[1], ap[2], covariance=cov))
+        filt.step(0.3)
 
     # ------------------------------------------------------------------ helpers
     def _make_ref_los(self):

@@ -66,6 +66,21 @@ def test_moved_estimate_sends_newer_target():
     assert d.target is not None and d.target.stamp == 5.0 and d.target.north == 12.0 and not m.acked
 
 
+def test_other_track_does_not_replace_the_found_target():
+    # once stopped, the BlueROV2 rises and drifts: a new confirmed track (surface clutter) with more
+    # confirmations must not move the target the AUV stopped for; its own track still refines it
+    m = AuvMission(AuvMissionParams(retarget_m=1.0))
+    m.step(0.0, path_available=True, path_finished=False)
+    d1 = m.step(1.0, path_available=True, path_finished=False, confirmed=[_t(10, 5, tid=1)])
+    m.step(1.2, path_available=True, path_finished=False, ack=TargetAck(1.2, "usv", d1.target.target_id, 1.0))
+    ghost = Target(0.0, "ned", 14.0, 8.0, target_id=2, confirmations=9, hits=30)
+    assert m.step(3.0, path_available=True, path_finished=False, confirmed=[ghost]).target is None
+    assert m.step(5.0, path_available=True, path_finished=False, confirmed=[ghost, _t(10.2, 5, tid=1)]).target is None
+    assert (m.target.north, m.target.east) == (10.0, 5.0)
+    d = m.step(7.0, path_available=True, path_finished=False, confirmed=[ghost, _t(11.5, 5, tid=1)])
+    assert d.target is not None and d.target.north == 11.5
+
+
 def test_end_of_path_without_target_is_no_target():
     m = AuvMission()
     m.step(0.0, path_available=True, path_finished=False)

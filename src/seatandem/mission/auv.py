@@ -8,7 +8,8 @@ States (`AuvState`):
   has no DP, it "stops its thrusters"), /target is published (NED and WGS84) and repeated every
   ``repeat_period_s`` until the USV acknowledges it (beyond the paper: one lost message
   cannot stall the mission). While stopped the sonar keeps sweeping; when the confirmed
-  estimate moves more than ``retarget_m`` a newer /target is sent (the USV re-plans).
+  estimate of the same track moves more than ``retarget_m`` a newer /target is sent (the USV
+  re-plans); other tracks do not replace it.
 - ``NO_TARGET``: the end of the coverage path without a target: STOP and report no target.
 - ``HOLD``: a ground-station "hold": STOP until "resume" (back to the state held from).
 - ``ABORTED``: a ground-station "abort": STOP (thrusters neutral; the positively buoyant
@@ -144,7 +145,9 @@ class AuvMission:
         s = self.state
         if s in (AuvState.COVERAGE, AuvState.TARGET_FOUND) and confirmed:
             best = self._pick(confirmed)
-            if s is AuvState.COVERAGE:
+            if best is None:
+                pass
+            elif s is AuvState.COVERAGE:
                 self._track_id = best.target_id
                 self.target = self._make_target(t, best)
                 self.acked, self.sends, self._next_send = False, 0, t
@@ -165,10 +168,14 @@ class AuvMission:
         st = self.state
         return AuvDecision(st, st is AuvState.COVERAGE, out, self.detail)
 
-    def _pick(self, confirmed: list[Target]) -> Target:
-        """The tracked target if still confirmed, else the one with most confirmations, then hits."""
+    def _pick(self, confirmed: list[Target]) -> Target | None:
+        """While searching: the target with most confirmations, then hits. Once one is found, only
+        that track refines it (None while it is not confirmed): a stopped BlueROV2 rises and drifts,
+        and another track then (surface clutter, a new view of the mooring) must not replace the
+        target the AUV stopped for."""
         if self._track_id is not None:
             for c in confirmed:
                 if c.target_id == self._track_id:
                     return c
+            return None
         return max(confirmed, key=lambda c: (c.confirmations, c.hits, -c.target_id))

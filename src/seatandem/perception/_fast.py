@@ -144,19 +144,30 @@ def project_kernel(R, trig, rmin, rmax, last, gap, mount, ax, ay, c, s):
     (the caller raises).
     """
     e, L, n = R.shape
-    out = np.full((L * (n + gap), 2), np.nan)
+    out = np.empty((L * (n + gap), 2))
     bad = False
+    nan = np.nan
     for l in range(L):
         base = l * (n + gap)
         for k in range(n):
-            r = np.nan
-            for q in range(e):
-                v = R[e - 1 - q, l, k] if last else R[q, l, k]
-                if v < 0 or v == np.inf:
-                    bad = True
-                if not math.isnan(v):
-                    r = v
-                    break
+            r = nan
+            # the first non-NaN echo from the chosen end (a NaN is neither < 0 nor inf)
+            if last:
+                for q in range(e - 1, -1, -1):
+                    v = R[q, l, k]
+                    if v == v:
+                        if v < 0 or v == np.inf:
+                            bad = True
+                        r = v
+                        break
+            else:
+                for q in range(e):
+                    v = R[q, l, k]
+                    if v == v:
+                        if v < 0 or v == np.inf:
+                            bad = True
+                        r = v
+                        break
             if r >= rmin and r <= rmax:
                 x = r * trig[l, k, 0]
                 y = r * trig[l, k, 1]
@@ -166,6 +177,12 @@ def project_kernel(R, trig, rmin, rmax, last, gap, mount, ax, ay, c, s):
                 else:
                     out[base + k, 0] = x
                     out[base + k, 1] = y
+            else:
+                out[base + k, 0] = nan
+                out[base + k, 1] = nan
+        for k in range(n, n + gap):
+            out[base + k, 0] = nan
+            out[base + k, 1] = nan
     return out, bad
 
 

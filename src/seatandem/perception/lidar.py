@@ -113,6 +113,13 @@ def _arm(mount: tuple[float, float, float]) -> tuple[float, float]:
 
 
 @lru_cache(maxsize=64)
+def _mount_arm(mx: float, my: float) -> tuple[float, float]:
+    """The lever arm (x, y) FRD of the mount in the vehicle's FLU frame (`frames.flu_to_frd`)."""
+    arm = frames.flu_to_frd(np.array([mx, my]))
+    return float(arm[0]), float(arm[1])
+
+
+@lru_cache(maxsize=64)
 def _trig(angle_min: float, inc: float, n: int, elevations: tuple) -> NDArray[np.float64]:
     """cos(el) cos(az) and cos(el) sin(az) per layer, (L, n, 2) (the z-dropping projection)."""
     az = angle_min + inc * np.arange(n)
@@ -180,8 +187,7 @@ def stack_layers(scans: list[LidarScan], poses: list, cfg: DetectionConfig,
         moved = not (mx == 0.0 and my == 0.0 and myaw == 0.0)
         ax = ay = 0.0
         if moved:  # the mount transform inside the kernel (same arithmetic as the numpy path below)
-            arm = frames.flu_to_frd(np.array([mx, my]))
-            ax, ay = float(arm[0]), float(arm[1])
+            ax, ay = _mount_arm(float(mx), float(my))
         flat, bad = project_kernel(R, trig, float(cfg.lidar_min_range_m), float(cfg.lidar_max_range_m),
                                    cfg.lidar_echo == "last", gap, moved, ax, ay, math.cos(-myaw), math.sin(-myaw))
         if bad:

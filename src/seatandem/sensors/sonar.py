@@ -55,6 +55,11 @@ _EMPTY = np.zeros(0)
 
 def pose4(truth) -> tuple[float, float, float, float]:
     """(north, east, down, yaw) from an Odometry-like object or a sequence (n, e, d, yaw) / (n, e, yaw)."""
+    if type(truth) is tuple and len(truth) == 4:  # the runner's interpolated poses: no numpy round trip
+        try:
+            return (float(truth[0]), float(truth[1]), float(truth[2]), float(truth[3]))
+        except (TypeError, ValueError):
+            pass
     if hasattr(truth, "north"):
         return (float(truth.north), float(truth.east), float(getattr(truth, "down", 0.0)), float(truth.yaw))
     a = np.asarray(truth, dtype=float).reshape(-1)

@@ -224,6 +224,8 @@ class MissionRunner:
         # the detection node's path: one telegram at a time, each with its own pose
         scans = [lid.telegrams(up, [i], self.world, g)[0] for i in range(len(scans))]
         node = self.usv_stack.node("lidar_detection")
+        if getattr(node, "det", None) is None:  # remote stacks (sim.distributed): no perception here
+            return
         for poses in ([up[:2] + up[3:]] * len(scans), [(up[0] + 0.1 * i, up[1], up[3]) for i in range(len(scans))]):
             lidar_targets(scans, poses, node.det.cfg, mount=node.det.mount)
             lidar_obstacles(scans, poses, node.det.cfg, mount=node.det.mount)

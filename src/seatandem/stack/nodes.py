@@ -438,6 +438,7 @@ class UsvGuidanceNode(BaseNode):
         self.planner = planner
         self.decel = stop_decel_mps2
         self.min_speed = min(0.3, speed_mps)
+        self.pivot_cos = (math.cos(math.radians(30.0)), math.cos(math.radians(90.0)))
         self.los = None
         self.path = None
         self._t = None
@@ -521,6 +522,11 @@ class UsvGuidanceNode(BaseNode):
         # slow down only over the last leg toward the stand-off
         togo = math.hypot(odo.north - self.goal[0], odo.east - self.goal[1])
         speed = min(self.speed, max(math.sqrt(2.0 * self.decel * togo), self.min_speed))
+        # a pivot turn first when the LOS heading is far off the bow: full speed within 30 deg,
+        # none beyond 90 deg (the reversing bucket at neutral turns the boat on the spot), so a
+        # path starting behind the boat is not met with a >= 8 m turning circle round its waypoints
+        ce = math.cos(ssa(o.heading - odo.yaw))
+        speed *= min(max((ce - self.pivot_cos[1]) / (self.pivot_cos[0] - self.pivot_cos[1]), 0.0), 1.0)
         out["/usv/heading_cmd"] = HeadingCommand(t, "usv", o.heading, speed)
         out["/usv/guidance_status"] = GuidanceStatus(t, "usv", self.path.stamp, o.leg, o.cross_track_error,
                                                      o.along_track, o.path_angle, o.heading, o.finished)

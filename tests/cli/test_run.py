@@ -121,6 +121,21 @@ def test_bad_scenario_files_exit_2_one_line_nothing_written(case, tmp_path):
     assert p.stdout == ""
 
 
+def test_estimate_reads_the_mission_log(default_run, tmp_path):
+    # our own MCAP log is a log `seatandem estimate` reads (/usv/Joy_u, /usv/odometry with the
+    # GPS-compass yaw rate); the mission barely excites surge, but the environment it estimates
+    # is the scenario's: wind 6 m/s from 225 deg (axis 45 deg), current 0.1 m/s toward the south
+    out, _ = default_run
+    p = subprocess.run([sys.executable, "-m", "seatandem", "estimate", "--model", "usv3dof", str(out / "mission.mcap"),
+                        "--out", str(tmp_path / "est"), "--no-figures", "--json"], capture_output=True, text=True,
+                       timeout=300)
+    assert p.returncode == 0, p.stderr
+    d = json.loads(p.stdout)
+    assert abs(d["wind"]["speed_mps"] - 6.0) < 0.6 and abs(d["wind"]["from_deg_mod_180"] - 45.0) < 8.0
+    cn, ce = d["current_ned_mps"]
+    assert abs(cn + 0.1) < 0.03 and abs(ce) < 0.03
+
+
 def test_help_and_bad_seed(tmp_path):
     p = subprocess.run([sys.executable, "-m", "seatandem", "run", "--help"], capture_output=True, text=True, timeout=60)
     assert p.returncode == 0 and "--distributed" in p.stdout and "--seed" in p.stdout

@@ -95,6 +95,28 @@ def test_startup_dialogue_decodes(sick_payloads):
     assert sick.TCP_PORT == 2112
 
 
+def test_every_recorded_reply_encodes_as_cola_a(sick_payloads):
+    # the capture's sEA/sEN event replies carry a binary state byte (01): CoLa A writes it as a hex
+    # token, and every reply decodes back to the same kind and name
+    replies = [m for p in sick_payloads for m in sick.decode(p) if isinstance(m, SopasReply)]
+    assert any(r.kind in ("sEA", "sEN") for r in replies)
+    n_a = 0
+    for r in replies:
+        try:
+            frame = sick.encode(r, cola="A")
+        except ProtocolError as exc:  # typed binary arguments (DeviceIdent's strings): CoLa B only
+            assert "CoLa B" in str(exc)
+            continue
+        (back,) = sick.decode(frame)
+        assert (back.kind, back.name) == (r.kind, r.name)
+        n_a += 1
+    assert n_a >= 4
+    ev = next(r for r in replies if r.kind == "sEA" and r.name == "LMDscandata")
+    assert sick.encode(ev, cola="A") == b"\x02sEA LMDscandata " + f"{ev.args[0]:X}".encode() + b"\x03"
+    with pytest.raises(ProtocolError):
+        sick.binary_to_cola_a(b"sSN LMDscandata \x00\x01")  # truncated data telegram
+
+
 def test_cola_b_round_trip_of_real_telegram(sick_payloads):
     tel = next(p for p in sick_payloads if p[8:24] == b"sSN LMDscandata ")
     (scan,) = sick.decode(tel)

@@ -99,3 +99,9 @@ def test_scenario_cli_bad_name_exits_2():
     out = subprocess.run([sys.executable, "-m", "seatandem", "scenario", "show", "atlantis"], capture_output=True,
                          text=True, timeout=120)
     assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1
+
+
+def test_builtin_name_wins_over_a_directory_of_that_name(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "pyhajarvi").mkdir()  # e.g. an --out directory named after the scenario
+    assert load_scenario("pyhajarvi").name == "pyhajarvi"

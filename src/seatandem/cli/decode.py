@@ -43,7 +43,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description=f"Encode JSON messages (one per line, as `decode` prints them) into the device's "
                        f"bytes. PROTOCOL: {names}.")
     e.add_argument("protocol", metavar="PROTOCOL", help=names)
-    e.add_argument("file", metavar="FILE", nargs="?", default="-", help="JSON lines file, or - for stdin (default)")
+    e.add_argument("file", metavar="FILE", help="JSON lines file, or - for stdin")
     e.add_argument("--cola", choices=("A", "B"), default="B", help="sick: CoLa dialect (default B)")
     e.add_argument("-o", "--output", metavar="PATH", help="write the bytes to PATH (atomically) instead of stdout")
     e.set_defaults(func=run_encode)

@@ -635,12 +635,24 @@ def binary_to_cola_a(payload: bytes) -> bytes:
     if sp2 < 0:
         return payload
     body = payload[sp2 + 1 :]
-    toks: list[str] = [kind.decode(), name.decode()]
+    toks: list[str] = [kind.decode("latin-1"), name.decode("latin-1")]
+    if kind in (b"sEA", b"sEN"):  # event (un)subscription: the binary state byte as a hex token
+        return " ".join(toks + [f"{b:X}" for b in body]).encode()
+    if name not in (b"InertialMeasurementUnit", b"LMDscandata"):
+        if any(b < 0x20 or b > 0x7E for b in body):
+            raise ProtocolError(f"SICK {kind.decode('latin-1')} {name.decode('latin-1')}: binary arguments "
+                                "cannot be written as CoLa A without their types; encode it as CoLa B")
+        return payload
+    try:
+        return _data_to_cola_a(name, body, toks)
+    except (struct.error, ValueError, UnicodeDecodeError) as exc:
+        raise ProtocolError(f"SICK {name.decode('latin-1')} payload is malformed: {exc}") from None
+
+
+def _data_to_cola_a(name: bytes, body: bytes, toks: list[str]) -> bytes:
     if name == b"InertialMeasurementUnit":
         toks += [f"{v:X}" for v in struct.unpack(">15I", body[:60])]
         return " ".join(toks).encode()
-    if name != b"LMDscandata":
-        return payload
     p = 0
 
     def take(fmt: str) -> int:

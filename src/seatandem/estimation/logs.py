@@ -177,7 +177,7 @@ def read_mcap_log(path: str | os.PathLike) -> UsvLog:
         raise InputError(f"{p}: no such file")
     series: dict[str, list] = {}
     topics_seen: set[str] = set()
-    wanted = set(JOY_TOPICS + ODOMETRY_TOPICS + RPM_TOPICS + NOZZLE_TOPICS)
+    wanted = set(JOY_TOPICS + tuple("/usv" + tp for tp in JOY_TOPICS) + ODOMETRY_TOPICS + RPM_TOPICS + NOZZLE_TOPICS)
     try:
         with open(p, "rb") as f:
             for schema, channel, message in make_reader(f).iter_messages():
@@ -192,6 +192,9 @@ def read_mcap_log(path: str | os.PathLike) -> UsvLog:
     except (McapError, OSError, ValueError, EOFError) as exc:
         raise InputError(f"{p}: not a readable MCAP file ({type(exc).__name__}: {exc})") from None
     seen = ", ".join(sorted(topics_seen)) or "none"
+    for tp in JOY_TOPICS:  # seatandem's own mission logs namespace them per vehicle (/usv/Joy_u)
+        if tp not in series and "/usv" + tp in series:
+            series[tp] = series.pop("/usv" + tp)
     for tp in JOY_TOPICS:
         if tp not in series:
             raise InputError(f"{p}: no {tp} messages (the joystick input is needed for estimation); topics in the log: {seen}")
@@ -220,6 +223,12 @@ def read_mcap_log(path: str | os.PathLike) -> UsvLog:
         raise InputError(f"{p}: no odometry after the first joystick messages")
     t = t[keep]
     cols = {k: v[keep] for k, v in cols.items()}
+    # a navigation source needs a message or two before its rates exist: drop leading NaN rows only
+    ok = np.isfinite(cols["u"]) & np.isfinite(cols["r"]) & np.isfinite(cols["yaw"])
+    first = int(np.argmax(ok)) if ok.any() else 0
+    if 0 < first <= 10:
+        t = t[first:]
+        cols = {k: v[first:] for k, v in cols.items()}
 
     def hold(ts: NDArray, vs: NDArray) -> NDArray:
         k = np.searchsorted(ts, t + 1e-9, side="right") - 1

@@ -10,6 +10,15 @@ from collections.abc import Iterator
 from pathlib import Path
 
 
+def _umask() -> int:
+    m = os.umask(0)
+    os.umask(m)
+    return m
+
+
+_UMASK = _umask()
+
+
 @contextlib.contextmanager
 def atomic_file(path: str | os.PathLike, mode: str = "w", **kw) -> Iterator:
     """Open a temporary file beside `path`; rename it onto `path` only if the block succeeds."""
@@ -17,6 +26,7 @@ def atomic_file(path: str | os.PathLike, mode: str = "w", **kw) -> Iterator:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
     os.close(fd)
+    os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; outputs get the usual mode (umask)
     try:
         with open(tmp, mode, **kw) as f:
             yield f

@@ -422,7 +422,7 @@ def load_scenario(name_or_path: str | Path | None = None) -> Scenario:
     """A built-in scenario by name, or a YAML file by path (default: pyhajarvi)."""
     ref = str(name_or_path) if name_or_path is not None else DEFAULT_SCENARIO
     p = Path(ref)
-    if ref in builtin_names() and not p.exists():
+    if ref in builtin_names() and not p.is_file():  # a built-in name, unless a file of that name is here
         return parse_scenario(_load_yaml(builtin_text(ref), f"scenario {ref}"))
     if not p.exists():
         raise ConfigError(f"scenario {ref!r}: no such file and no such built-in ({', '.join(builtin_names())})")

@@ -348,6 +348,7 @@ class UsvNavigationNode(BaseNode):
 
     def __init__(self, origin: LocalNed) -> None:
         self.origin = origin
+        self._prev_heading: tuple[float, float] | None = None  # (stamp, heading) for the yaw rate
 
     def on_message(self, t, topic, fix: GnssFix):
         hd = self._heading
@@ -359,7 +360,18 @@ class UsvNavigationNode(BaseNode):
             c = fix.course if math.isfinite(fix.course) else hd.heading
             u = fix.speed_mps * math.cos(c - hd.heading)
             v = fix.speed_mps * math.sin(c - hd.heading)
-        return {"/usv/odometry": Odometry(fix.stamp, "ned", float(n), float(e), 0.0, 0.0, 0.0, hd.heading, u, v)}
+        # yaw rate: the GPS compass heading differenced between its messages (NaN until two)
+        r = math.nan
+        prev = self._prev_heading
+        if prev is not None and hd.stamp > prev[0]:
+            r = float(ssa(hd.heading - prev[1])) / (hd.stamp - prev[0])
+        if prev is None or hd.stamp > prev[0]:
+            self._prev_heading = (hd.stamp, hd.heading)
+            self._r = r
+        else:
+            r = getattr(self, "_r", math.nan)
+        return {"/usv/odometry": Odometry(fix.stamp, "ned", float(n), float(e), 0.0, 0.0, 0.0, hd.heading, u, v,
+                                          r=r)}
 
 
 class LidarDetectionNode(BaseNode):

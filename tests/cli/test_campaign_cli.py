@@ -91,3 +91,17 @@ def test_bad_vary_through_the_real_command(tmp_path):
     _check_one_line_error(p.stderr, "link.loss", "uniform(0, 1.5)", "must be < 1")
     assert p.stdout == ""
     assert list(out.iterdir()) == []
+
+
+def test_unreachable_scheduler_is_a_user_error_before_anything_is_written(tmp_path, capsys, no_run):
+    import socket
+
+    with socket.socket() as s:  # a loopback port nobody listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    out = tmp_path / "out"
+    rc = main(["campaign", "pyhajarvi", "--runs", "2", "--out", str(out), "--scheduler", f"tcp://127.0.0.1:{port}"])
+    cap = capsys.readouterr()
+    assert rc == 2
+    _check_one_line_error(cap.err, "--scheduler")
+    assert not out.exists() and no_run == []

@@ -65,8 +65,9 @@ def run(args: argparse.Namespace) -> int:
         print(dumps(summary))
     else:
         lo, hi = stats["success_ci95"]
+        rate = f"{summary['runs_per_min']:.1f} runs/min" if result.ran else "nothing left to run"
         print(f"{args.runs} runs of {args.scenario} ({result.ran} now, {result.skipped} already done) in "
-              f"{result.wall_time_s:.1f} s: {summary['runs_per_min']:.1f} runs/min")
+              f"{result.wall_time_s:.1f} s: {rate}")
         print(f"success rate {stats['success_rate']:.3f} (95 % CI {lo:.3f}-{hi:.3f}); outcomes "
               f"{json.dumps(stats['outcomes'])}; failed runs {stats['failed_runs']}")
         print(f"report: {report}")

@@ -15,7 +15,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     u = m.add_parser("usv", help="the paper's USV: 3-DOF hull + twin AJ245 waterjets",
                      description="Parameters (Tables 3-4 in the consistent sign reading), I_z from "
                      "Eqs 3-5, steady surge for each Table 2 joystick setting, steady yaw rate at full "
-                     "joystick and full nozzle, 63 %% / 95 %% step-response times for surge and yaw.")
+                     "joystick and full nozzle, 63 % / 95 % step-response times for surge and yaw.")
     add_json(u)
     u.set_defaults(func=_usv)
 

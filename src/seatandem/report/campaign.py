@@ -3,7 +3,8 @@ against range, target-error and time-to-target distributions, cross-track error 
 current speed; figures (matplotlib, Agg) and one HTML page.
 
 Statistics:
-- success rate with the Wilson score interval (Wilson 1927; Brown, Cai & DasGupta 2001,
+- success: a run that ends with its scenario's expected outcome (`expect.outcome`, target_reached
+  for the default); the success rate with the Wilson score interval (Wilson 1927; Brown, Cai & DasGupta 2001,
   "Interval Estimation for a Binomial Proportion", Stat. Sci. 16(2)), 95 % by default;
 - detection probability binned by the AUV path's closest approach to the target, each bin
   with its Wilson interval.
@@ -44,7 +45,8 @@ def campaign_stats(rows: list[dict]) -> dict:
     n = len(rows)
     ok_rows = [r for r in rows if not r.get("error")]
     failed = [{"run": r["run"], "seed": r["seed"], "error": r["error"]} for r in rows if r.get("error")]
-    success = sum(1 for r in ok_rows if r.get("outcome") == "target_reached")
+    # success: the scenario's expected outcome (no_target for a no-target scenario), else target_reached
+    success = sum(1 for r in ok_rows if r.get("outcome") == (r.get("expected_outcome") or "target_reached"))
     lo, hi = wilson_interval(success, n)
     detected = sum(1 for r in ok_rows if r.get("target_detected"))
     err = _col(ok_rows, "target_error_m")

@@ -399,6 +399,7 @@ def run_campaign(spec: CampaignSpec, out_dir: str | os.PathLike, *, workers: int
 
     if validate is not None:
         validate_spec(spec, validate)
+    client = _connect(scheduler) if scheduler else None  # before anything is written
     out = Path(out_dir)
     runs_dir = out / "runs"
     runs_dir.mkdir(parents=True, exist_ok=True)
@@ -425,13 +426,15 @@ def run_campaign(spec: CampaignSpec, out_dir: str | os.PathLike, *, workers: int
                disable=not progress, dynamic_ncols=True)
     failures = 0
     try:
-        for row in _execute([spec.task(i) for i in todo], runner, workers, scheduler):
+        for row in _execute([spec.task(i) for i in todo], runner, workers, client):
             _write_row(runs_dir, row)
             failures += bool(row.get("error"))
             bar.set_postfix(failed=failures)
             bar.update(1)
     finally:
         bar.close()
+        if client is not None:
+            client.close()
     wall = time.perf_counter() - t0
     return CampaignResult(out, read_results(out), ran=len(todo), skipped=spec.runs - len(todo), wall_time_s=wall)
 
@@ -455,23 +458,26 @@ def _watch_parent(parent_pid: int, period_s: float = 0.5) -> None:
     threading.Thread(target=watch, name="campaign-parent-watch", daemon=True).start()
 
 
-def _execute(tasks: list[dict], runner, workers: int | None, scheduler: str | None):
-    """Yield result rows as runs finish, from a process pool or a Dask cluster."""
+def _connect(scheduler: str):
+    """A Dask client of the scheduler at ``scheduler`` (tcp://host:port); UserError if unreachable."""
+    from distributed import Client
+
+    try:
+        return Client(scheduler, timeout="10s")
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise UserError(f"--scheduler {scheduler}: cannot reach the Dask scheduler ({exc})") from None
+
+
+def _execute(tasks: list[dict], runner, workers: int | None, client=None):
+    """Yield result rows as runs finish, from a process pool or a Dask cluster (``client``)."""
     if not tasks:
         return
-    if scheduler:
-        from distributed import Client, as_completed
+    if client is not None:
+        from distributed import as_completed
 
-        try:
-            client = Client(scheduler, timeout="10s")
-        except (OSError, TimeoutError) as exc:
-            raise UserError(f"--scheduler {scheduler}: cannot reach the Dask scheduler ({exc})") from None
-        try:
-            futures = client.map(run_task, tasks, runner=runner, pure=False)
-            for fut in as_completed(futures):
-                yield fut.result()
-        finally:
-            client.close()
+        futures = client.map(run_task, tasks, runner=runner, pure=False)
+        for fut in as_completed(futures):
+            yield fut.result()
         return
     n = workers or os.cpu_count() or 1
     if n <= 1:

@@ -43,7 +43,7 @@ def test_default_mission_reaches_the_target(default_run):
 def test_default_mission_usv_holds_its_standoff(default_run):
     # issue 6 Must-show: the USV within 2 m of its stand-off point at the end of the hold
     _, s = default_run
-    assert s["usv_final_distance_m"] <= 2.0
+    assert s["usv_final_distance_m"] <= 2.0 and s["usv_on_station"] is True
 
 
 def test_outputs_and_summary_keys(default_run):

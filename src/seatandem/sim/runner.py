@@ -490,6 +490,7 @@ class MissionRunner:
             # beyond the list
             "expected_outcome": sc.expect.outcome,
             "usv_standoff_ned": list(um.standoff) if um.standoff is not None else None,
+            "usv_on_station": bool(fin <= sc.usv.arrival_tolerance_m) if math.isfinite(fin) else False,
             "usv_final_state": um.state.value,
             "auv_final_state": am.state.value,
             "target_sends": am.sends,

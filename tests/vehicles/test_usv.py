@@ -198,3 +198,18 @@ def test_outputs_right_after_reset_are_the_steady_state():
     boat.reset(u=2.0, joy_u=800.0, joy_r=-200.0)
     np.testing.assert_allclose(boat.rpm, [1480.0, 1480.0])
     np.testing.assert_allclose(boat.nozzle, [4665.0, 4665.0])
+
+
+def test_reversing_bucket_astern_neutral_and_pivot_turn():
+    # beyond the paper (WaterjetParams.with_bucket): Joy_u 0..400 works the bucket at the 690 rpm idle
+    pb = P.with_(waterjet=P.waterjet.with_bucket(0.5))
+    assert steady_surge(P, 200.0) == pytest.approx(steady_surge(P, 400.0))  # paper: bucket up throughout
+    assert steady_surge(pb, 400.0) == pytest.approx(steady_surge(P, 400.0))
+    assert steady_surge(pb, 400.0 * 0.5 / 1.5) == pytest.approx(0.0, abs=1e-12)  # neutral: no net thrust
+    assert steady_surge(pb, 0.0) < -0.5  # astern
+    boat = Usv(params=pb, dt=0.05)
+    boat.reset(joy_u=400.0 * 0.5 / 1.5)
+    for _ in range(int(60 / 0.05)):
+        x = boat.step(400.0 * 0.5 / 1.5, 400.0)  # neutral bucket, full starboard nozzle
+    assert abs(x[IX_U]) < 1e-9 and x[IX_R] > 0.03  # turns on the spot, to starboard
+    assert boat.rpm[0] == pytest.approx(690.0, rel=1e-6)

@@ -326,24 +326,31 @@ def _step_soa(X, U, buf, bbuf, buf_i, jet_on, joy_u, joy_r, t_ju, t_rpm, t_jr, t
     """
     nb = X.shape[1]
     d = buf.shape[1]
+    bucket = False  # a constant bucket table (the paper's jets: bucket up) needs no lookup or delay line
+    for j in range(1, t_bk.shape[0]):
+        if t_bk[j] != t_bk[0]:
+            bucket = True
     for i in range(nb):
         ju = joy_u[i]
         rpm = _interp(ju, t_ju, t_rpm)
-        bk = _interp(ju, t_bj, t_bk)
         jr = joy_r[i]
         noz = math.copysign(_interp(abs(jr), t_jr, t_noz), jr)
         U[0, i] = rpm * jet_on[0]
         U[1, i] = rpm * jet_on[1]
         if d == 0:
             U[2, i] = noz
-            U[8, i] = bk
         else:
             U[2, i] = buf[i, buf_i]
             buf[i, buf_i] = noz
-            U[8, i] = bbuf[i, buf_i]
-            bbuf[i, buf_i] = bk
         U[3, i] = U[2, i]
-        U[9, i] = U[8, i]
+        if bucket:
+            bk = _interp(ju, t_bj, t_bk)
+            if d == 0:
+                U[8, i] = bk
+            else:
+                U[8, i] = bbuf[i, buf_i]
+                bbuf[i, buf_i] = bk
+            U[9, i] = U[8, i]
     _rk4_soa(X, U, p, dt)
     return 0 if d == 0 else (buf_i + 1) % d
 

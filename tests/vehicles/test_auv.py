@@ -128,6 +128,7 @@ def test_hover_trim_cancels_net_buoyancy():
     ch3 = hover_ch3_us(p)
     assert 1430 < ch3 < 1464  # below the dead band: pushes down, 2 x 1 N
     x = np.zeros(NX)
+    x[2] = 2.0  # submerged
     u = np.concatenate([ardusub_mix(ch3, 1500, 1500), np.zeros(3)])
     xd = auv_dynamics(0.0, x, u, p)
     assert abs(xd[8]) < 1e-9  # w' = 0: thrust balances B - W
@@ -139,6 +140,7 @@ def test_hover_trim_cancels_net_buoyancy():
 def _random_states(rng, n):
     x = np.zeros((n, NX))
     x[:, 0:3] = rng.normal(0, 5, (n, 3))
+    x[:, 2] = 5.0 + np.abs(x[:, 2])  # submerged: clear of the free surface band
     x[:, 3:5] = rng.uniform(-0.4, 0.4, (n, 2))
     x[:, 5] = rng.uniform(-math.pi, math.pi, n)
     x[:, 6:9] = rng.normal(0, 0.5, (n, 3))
@@ -222,7 +224,7 @@ def test_zero_input_mechanical_energy_decays_with_restoring_moment():
     h = -p.r_b[2]
     assert h > 0
     sim = Auv(p, dt=0.02)
-    sim.reset(phi=0.5, theta=-0.4, nu_r=(0.3, -0.2, 0.1, 0.5, -0.4, 0.3))
+    sim.reset(down=5.0, phi=0.5, theta=-0.4, nu_r=(0.3, -0.2, 0.1, 0.5, -0.4, 0.3))
 
     def energy(s):
         return kinetic_energy(s, p) + p.buoyancy_n * h * (1 - math.cos(s[3]) * math.cos(s[4]))
@@ -240,11 +242,11 @@ def test_zero_input_mechanical_energy_decays_with_restoring_moment():
 
 def test_slightly_positive_vehicle_floats_up_slowly():
     sim = Auv(AuvParams.bluerov2(), dt=0.05)
-    sim.reset(down=2.0)
+    sim.reset(down=10.0)
     for _ in range(600):
         sim.step_pwm(np.full(6, 1500.0))
     s = sim.state
-    assert s[2] < 2.0
+    assert s[2] < 10.0
     # terminal rise speed where 2 N = 5.18 w + 36.99 w^2 -> w = 0.171 m/s
     w_term = (-5.18 + math.sqrt(5.18**2 + 4 * 36.99 * 2.0)) / (2 * 36.99)
     assert -sim.velocity_ned[2] == pytest.approx(w_term, rel=1e-3)
@@ -253,7 +255,7 @@ def test_slightly_positive_vehicle_floats_up_slowly():
 def test_current_carries_a_vehicle_at_rest_in_the_water():
     cur = Current(0.25, 180.0)  # toward the south
     sim = Auv(AuvParams.bluerov2().neutral(), dt=0.05, current=cur)
-    sim.reset(psi=1.0)
+    sim.reset(down=3.0, psi=1.0)
     for _ in range(200):
         sim.step_pwm(np.full(6, 1500.0))
     assert sim.state[0] == pytest.approx(-0.25 * 10.0, abs=1e-9)
@@ -280,3 +282,22 @@ def test_benchmarks_run():
 
     assert math.isfinite(bench_auv_step(True)) and bench_auv_step(True) > 0
     assert math.isfinite(bench_auv_batch(True)) and bench_auv_batch(True) > 0
+
+
+def test_stopped_vehicle_floats_awash_at_the_free_surface():
+    # thrusters off, B - W = +2 N: the BlueROV2 rises and floats with its CG just below the surface
+    # (displaced volume within height_m of it: B f = W at f = W / B), never above the water
+    import numpy as np
+
+    from seatandem.vehicles.auv import IX_D, Auv, AuvParams
+
+    p = AuvParams.bluerov2()
+    a = Auv(p, dt=0.05)
+    a.reset(down=1.5)
+    depths = []
+    for _ in range(int(120 / 0.05)):
+        a.step_pwm(np.full(6, 1500.0))
+        depths.append(float(np.asarray(a.state).reshape(-1, 12)[0][IX_D]))
+    f = p.weight_n / p.buoyancy_n
+    assert min(depths) > -0.5 * p.height_m
+    assert abs(depths[-1] - p.height_m * (f - 0.5)) < 0.01

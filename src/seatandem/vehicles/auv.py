@@ -20,7 +20,9 @@ AUVs, with Property 10.1 (Sec 10.3) for a constant irrotational current) with th
   the Munk moment.
 - D(nu_r) = -diag(X_u, ..., N_r) - diag(X_|u|u |u|, ..., N_|r|r |r|): every derivative <= 0
   (Fossen's sign; a zero-input run never gains kinetic energy, tested).
-- g(eta) (Fossen 2011 Sec 4.1, submerged vehicle) with weight W = m g at the CG and buoyancy B at r_b: the real BlueROV2 is
+- g(eta) (Fossen 2011 Sec 4.1, submerged vehicle) with weight W = m g at the CG and buoyancy B at r_b, B scaled by the
+  submerged fraction within `height_m` of the surface (a free surface: the vehicle floats awash
+  instead of rising into the air); the real BlueROV2 is
   trimmed slightly positive (it surfaces when the thrusters stop). Our estimates (the cited
   papers give no CG/CB for the standard frame): B - W = +2 N (about 0.2 kgf), the CG 6 cm
   below the frame centre (ballast and battery at the bottom) and the CB 2 cm above it (foam
@@ -125,12 +127,13 @@ class AuvParams:
     r_g_frame: tuple[float, float, float] = (0.0, 0.0, 0.06)  # CG, FRD from the frame centre [m]
     r_b_frame: tuple[float, float, float] = (0.0, 0.0, -0.02)  # CB, FRD from the frame centre [m]
     length_m: float = 0.457
+    height_m: float = 0.254  # BlueROV2 frame height: the free-surface band of the buoyancy [m]
     thruster_positions: tuple = THRUSTER_POSITIONS
     thruster_directions: tuple = THRUSTER_DIRECTIONS
     t200: T200Params = field(default_factory=T200Params.at_12v)
 
     def __post_init__(self) -> None:
-        for k in ("m", "I_x", "I_y", "I_z", "length_m"):
+        for k in ("m", "I_x", "I_y", "I_z", "length_m", "height_m"):
             v = getattr(self, k)
             if not (math.isfinite(v) and v > 0):
                 raise ConfigError(f"auv.{k} must be > 0, got {v}")
@@ -210,12 +213,13 @@ class AuvParams:
         added = [-self.X_udot, -self.Y_vdot, -self.Z_wdot, -self.K_pdot, -self.M_qdot, -self.N_rdot]
         head = np.concatenate([1.0 / mm, [self.m, self.I_x, self.I_y, self.I_z], added, lin, quad,
                                [self.weight_n, self.buoyancy_n], self.r_b])
-        return np.concatenate([head, self.allocation_matrix.reshape(-1), self.t200.as_array()])
+        return np.concatenate([head, self.allocation_matrix.reshape(-1), self.t200.as_array(), [self.height_m]])
 
 
 # Offsets into AuvParams.as_array().
 _P_ALLOC = 33
 _P_T200 = _P_ALLOC + 36
+_P_HEIGHT = _P_T200 + 7
 
 
 # ------------------------------------------------------------------------------- kernels
@@ -243,6 +247,12 @@ def _f(x, tau, vc, p, out):
     ax, ay, az, ak, am, an = p[10], p[11], p[12], p[13], p[14], p[15]
     W, B = p[28], p[29]
     xb, yb, zb = p[30], p[31], p[32]
+    # free surface: the displaced volume falls linearly over the hull's height as the vehicle
+    # emerges (CG depth d from +h/2 to -h/2), so a positively buoyant vehicle floats awash
+    h = p[_P_HEIGHT]
+    sub = (x[2] + 0.5 * h) / h
+    if sub < 1.0:
+        B = B * max(sub, 0.0)
     wb = W - B
     # C_RB(nu) nu + C_A(nu) nu (Fossen 2011 Secs 3.3, 6.3)
     c0 = m * (q * w - r * v) + q * az * w - r * ay * v

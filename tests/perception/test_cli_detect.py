@@ -75,3 +75,18 @@ def test_bad_scene_is_a_one_line_error_naming_the_key_and_writes_nothing(tmp_pat
 def test_missing_scene_file(tmp_path, capsys):
     assert main(["detect", "lidar", "--scenario", str(tmp_path / "nope.yaml"), "--out", str(tmp_path / "o")]) == 2
     assert "no such file" in capsys.readouterr().err
+
+
+def test_misspelt_scene_key_is_named_as_unknown(tmp_path):
+    from seatandem.cli import main
+
+    f = tmp_path / "scene.yaml"
+    f.write_text("world:\n  depht_m: 8\n")
+    import contextlib
+    import io
+
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        rc = main(["detect", "sonar", "--scenario", str(f), "--out", str(tmp_path / "out")])
+    assert rc == 2 and "world.depht_m: unknown key" in err.getvalue()
+    assert not (tmp_path / "out").exists()

@@ -199,9 +199,11 @@ def load_scene(path: str | None, sensor: str) -> dict:
     try:
         scene = _models().model_validate(raw)
     except ValidationError as exc:
+        from ..sim.scenario import validation_message
+
         e = exc.errors()[0]
         loc = ".".join(str(x) for x in e["loc"])
-        raise ConfigError(f"{path or 'scene'}: {loc}: {e['msg']}") from None
+        raise ConfigError(f"{path or 'scene'}: {loc}: {validation_message(e)}") from None
     if scene.world is None:
         scene = _models().model_validate({**raw, "world": _default_world(sensor)})
     solids = []

@@ -255,6 +255,11 @@ def _num(v: Any) -> str:
     return f"{v:g}" if isinstance(v, (int, float)) else str(v)
 
 
+def validation_message(err: dict) -> str:
+    """One pydantic error (``ValidationError.errors()`` item) in the project's words ("unknown key", ...)."""
+    return _message(err)
+
+
 def _message(err: dict) -> str:
     t, ctx = err["type"], {k: _num(v) for k, v in (err.get("ctx", {}) or {}).items()}
     if t == "extra_forbidden":

@@ -295,7 +295,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..errors import ConfigError
     from ..geodesy import LocalNed
-    from ..sim.distributed import AUV, USV, fleet_routes
+    from ..sim.distributed import AUV, USV, WORLD, fleet_routes
     from ..sim.scenario import load_scenario
     from ..stack.zenoh_bus import ZenohBus
 
@@ -325,6 +325,11 @@ def run(args: argparse.Namespace) -> int:
                 if set(want) <= set(bus.peers):
                     time.sleep(0.3)  # their subscriptions reach us
                     bus.poll()
+                    # software in the loop: stamp with the world's clock, so wait for its first /clock
+                    # (a UTC stamp would make the missions ignore every later world-clock command)
+                    t_clock = time.monotonic() + 5.0
+                    while WORLD in bus.peers and not math.isfinite(gs.clock) and time.monotonic() < t_clock:
+                        bus.poll(timeout=0.05)
                     out["sent"] = gs.send(args.send, args.vehicle)
                     bus.flush(5.0)
                     sent = True

@@ -74,7 +74,9 @@ def run(args: argparse.Namespace) -> int:
     with atomic_dir(args.out) as tmp:
         write(tmp)
         (tmp / "estimate.json").write_text(dumps(data) + "\n")
+        files = sorted(p.name for p in tmp.iterdir())
     data["out"] = str(args.out)
+    data["files"] = files
     emit(args, data, _text(args.model, data))
     return 0
 
@@ -168,11 +170,11 @@ def _text(model: str, d: dict) -> str:
                          f"(from that direction or its opposite; the moment cannot tell)")
         if any(d["current_ned_mps"]):
             lines.append(f"  current estimated from v: north {d['current_ned_mps'][0]:+.3f}, east {d['current_ned_mps'][1]:+.3f} m/s")
-        lines.append(f"wrote {d['out']}/usv_params.yaml, estimate.json")
+        lines.append(f"wrote {d['out']}/: {', '.join(d['files'])}")
         return "\n".join(lines)
     lines = []
     for name, tf in d["transfer_functions"].items():
         lines.append(f"{tf['input']} -> {name}: num {['%.4g' % v for v in tf['num']]} den {['%.4g' % v for v in tf['den']]} "
                      f"delay {tf['delay_s']:.3f} s, fit {tf['fit_pct']:.1f} %")
-    lines.append(f"wrote {d['out']}/estimate.json")
+    lines.append(f"wrote {d['out']}/: {', '.join(d['files'])}")
     return "\n".join(lines)

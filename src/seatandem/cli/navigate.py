@@ -171,7 +171,7 @@ def _run(args: argparse.Namespace) -> int:
     for k, v in summary.items():
         if k == "seeds":
             continue
-        lines.append(f"{k:32s} {json.dumps(v) if not isinstance(v, float) else f'{v:.4f}'}")
+        lines.append(f"{k:32s} {v if isinstance(v, str) else (f'{v:.4f}' if isinstance(v, float) else json.dumps(v))}")
     lines.append(f"written to {out_dir}")
     emit(args, summary, "\n".join(lines))
     return 0

@@ -63,6 +63,10 @@ def test_run_distributed_reaches_the_target_as_in_process(in_process, tmp_path):
     assert s["outcome"] == in_process["outcome"]
     assert s["target_detected"] and s["target_error_m"] < 1.0
     assert s["usv_final_state"] == "DP_STANDOFF"
+    # the USV's speed control works across processes too (a NavSatFix carries no Doppler velocity:
+    # the navigation node differences positions), so it stops at its stand-off as in process
+    print("USV final distance: distributed", s["usv_final_distance_m"], "in process", in_process["usv_final_distance_m"])
+    assert s["usv_final_distance_m"] <= in_process["usv_final_distance_m"] + 2.0
     assert s["distributed"] and s["reports_received"] == ["auv", "usv"]
     assert s["messages_malformed"] == 0
 

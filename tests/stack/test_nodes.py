@@ -108,3 +108,28 @@ def pytest_approx(v):
     import pytest
 
     return pytest.approx(v, abs=1e-6)
+
+
+def test_usv_navigation_without_doppler_speed_differences_positions():
+    # a NavSatFix (ROS 2, the distributed run) has no speed or course: the node differences the
+    # GNSS positions (low-passed) for the body velocities, and the GPS-compass heading for r
+    import math
+    from types import SimpleNamespace
+
+    from seatandem.geodesy import LocalNed
+    from seatandem.messages import GnssFix, Heading
+    from seatandem.stack.nodes import UsvNavigationNode
+
+    origin = LocalNed(61.49, 23.74)
+    node = UsvNavigationNode(origin)
+    latest = {}
+    node._stack = SimpleNamespace(latest=latest)
+    out = None
+    for k in range(50):  # 1 m/s toward the east, heading east turning at 0.01 rad/s, 10 Hz
+        t = 0.1 * k
+        lat, lon, _ = origin.to_wgs84(0.0, 1.0 * t, 0.0)
+        latest["/usv_heading"] = Heading(t, "usv/gnss", math.pi / 2 + 0.01 * t, True)
+        out = node.on_message(t, "/usv_gps", GnssFix(t, "usv/gnss", lat, lon, 0.0, fix_quality=4))
+    odo = out["/usv/odometry"]
+    assert abs(odo.u - math.cos(0.01 * 4.9)) < 0.01 and abs(odo.v + math.sin(0.01 * 4.9)) < 0.01
+    assert abs(odo.r - 0.01) < 1e-6

@@ -349,6 +349,9 @@ class UsvNavigationNode(BaseNode):
     def __init__(self, origin: LocalNed) -> None:
         self.origin = origin
         self._prev_heading: tuple[float, float] | None = None  # (stamp, heading) for the yaw rate
+        self._prev_fix: tuple[float, float, float] | None = None  # (stamp, n, e)
+        self._vel: tuple[float, float] | None = None  # low-passed differenced ground velocity (n, e)
+        self.vel_tau_s = 0.5
 
     def on_message(self, t, topic, fix: GnssFix):
         hd = self._heading
@@ -360,6 +363,21 @@ class UsvNavigationNode(BaseNode):
             c = fix.course if math.isfinite(fix.course) else hd.heading
             u = fix.speed_mps * math.cos(c - hd.heading)
             v = fix.speed_mps * math.sin(c - hd.heading)
+        else:
+            # no Doppler velocity (a NavSatFix carries none: the distributed run, ROS 2 sources):
+            # differenced positions, low-passed (time constant vel_tau_s)
+            pv = self._prev_fix
+            if pv is not None and fix.stamp > pv[0]:
+                dt = fix.stamp - pv[0]
+                vn, ve = (n - pv[1]) / dt, (e - pv[2]) / dt
+                if self._vel is not None and dt < 2.0:
+                    a = dt / (self.vel_tau_s + dt)
+                    vn, ve = self._vel[0] + a * (vn - self._vel[0]), self._vel[1] + a * (ve - self._vel[1])
+                self._vel = (vn, ve)
+            if self._vel is not None:
+                c, s = math.cos(hd.heading), math.sin(hd.heading)
+                u, v = c * self._vel[0] + s * self._vel[1], -s * self._vel[0] + c * self._vel[1]
+        self._prev_fix = (fix.stamp, float(n), float(e))
         # yaw rate: the GPS compass heading differenced between its messages (NaN until two)
         r = math.nan
         prev = self._prev_heading

@@ -13,13 +13,13 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
-def localize_kernel(pts, poses, per_point, merge_d, gap_tol, split_d, min_points, split_angle, sx, sy):
-    """pts (n, 2) FLU with NaN rows, poses (n, 3) or (1, 3); returns (north, east, extent, hits) per target."""
+@njit(inline="always", cache=True)
+def _project(pts, poses, per_point):
+    """Eqs 15-18 on the valid (non-NaN) rows of pts (n, 2) FLU: (ned (n, 2), source row (n,), count)."""
     n = pts.shape[0]
     ned = np.empty((n, 2))
-    m = 0
     idx = np.empty(n, np.int64)
+    m = 0
     c, s = math.cos(poses[0, 2]), math.sin(poses[0, 2])
     for k in range(n):
         x, y = pts[k, 0], pts[k, 1]
@@ -29,11 +29,40 @@ def localize_kernel(pts, poses, per_point, merge_d, gap_tol, split_d, min_points
         if per_point:
             p = k
             c, s = math.cos(poses[p, 2]), math.sin(poses[p, 2])
-        ned[m, 0] = poses[p, 0] + c * x + s * y  # Eqs 15-18
-        ned[m, 1] = poses[p, 1] + s * x - c * y
+        x_obs = c * x + s * y  # Eq 15-16
+        y_obs = -s * x + c * y
+        ned[m, 0] = poses[p, 0] + x_obs  # Eq 17-18
+        ned[m, 1] = poses[p, 1] - y_obs
         idx[m] = k
         m += 1
-    sin_l, cos_l = math.sin(split_angle), math.cos(split_angle)
+    return ned, idx, m
+
+
+@njit(inline="always", cache=True)
+def _split_threshold(pts, i0, i1, sx, sy, split_d, sin_l, cos_l):
+    """The adaptive breakpoint distance between points i0 and i1 seen from the sensor (sx, sy)
+    (detection._split_threshold, trig-free): r sin(dphi) / sin(lambda - dphi) + c while
+    dphi < lambda, else -1 (always split). split_d alone when lambda = 0 (sin_l = 0)."""
+    if sin_l == 0.0:
+        return split_d
+    ax, ay = pts[i0, 0] - sx, pts[i0, 1] - sy
+    bx, by = pts[i1, 0] - sx, pts[i1, 1] - sy
+    ra = math.sqrt(ax * ax + ay * ay)
+    rab = ra * math.sqrt(bx * bx + by * by)
+    if rab > 0:
+        sphi = abs(ax * by - ay * bx) / rab  # sin and cos of the angle between them
+        cphi = (ax * bx + ay * by) / rab
+        den = sin_l * cphi - cos_l * sphi  # sin(lambda - dphi)
+        if cphi > cos_l and den > 0.0:  # dphi < lambda
+            return ra * sphi / den + split_d
+    return -1.0
+
+
+@njit(cache=True)
+def localize_kernel(pts, poses, per_point, merge_d, gap_tol, split_d, min_points, split_angle, sx, sy):
+    """pts (n, 2) FLU with NaN rows, poses (n, 3) or (1, 3); returns (north, east, extent, hits) per target."""
+    ned, idx, m = _project(pts, poses, per_point)
+    sin_l, cos_l = (math.sin(split_angle), math.cos(split_angle)) if split_angle > 0 else (0.0, 1.0)
     # groups of consecutive valid points (Algorithm 2, line 3)
     start = np.empty(m, np.int64)
     end = np.empty(m, np.int64)
@@ -46,18 +75,7 @@ def localize_kernel(pts, poses, per_point, merge_d, gap_tol, split_d, min_points
             elif split_d < np.inf:
                 dn = ned[q, 0] - ned[q - 1, 0]
                 de = ned[q, 1] - ned[q - 1, 1]
-                thr = split_d
-                if split_angle > 0:  # adaptive breakpoint (see detection.group_points)
-                    ax, ay = pts[idx[q - 1], 0] - sx, pts[idx[q - 1], 1] - sy
-                    bx, by = pts[idx[q], 0] - sx, pts[idx[q], 1] - sy
-                    ra = math.sqrt(ax * ax + ay * ay)
-                    rab = ra * math.sqrt(bx * bx + by * by)
-                    thr = -1.0
-                    if rab > 0:
-                        sphi = abs(ax * by - ay * bx) / rab  # sin and cos of the angle between them
-                        cphi = (ax * bx + ay * by) / rab
-                        if cphi > cos_l:  # dphi < lambda: r sin(dphi) / sin(lambda - dphi) + c
-                            thr = ra * sphi / (sin_l * cphi - cos_l * sphi) + split_d
+                thr = _split_threshold(pts, idx[q - 1], idx[q], sx, sy, split_d, sin_l, cos_l)
                 if math.sqrt(dn * dn + de * de) > thr:
                     new = True
         if new:
@@ -194,25 +212,8 @@ def obstacle_groups_kernel(pts, poses, per_point, gap_tol, split_d, split_angle,
 
     Returns (origins (g, 2), lo (g, 2), hi (g, 2)).
     """
-    n = pts.shape[0]
-    ned = np.empty((n, 2))
-    idx = np.empty(n, np.int64)
-    m = 0
-    c, s = math.cos(poses[0, 2]), math.sin(poses[0, 2])
-    for k in range(n):
-        x, y = pts[k, 0], pts[k, 1]
-        if math.isnan(x) or math.isnan(y):
-            continue
-        p = 0
-        if per_point:
-            p = k
-            c, s = math.cos(poses[p, 2]), math.sin(poses[p, 2])
-        x_obs = c * x + s * y  # Eq 15-16
-        y_obs = -s * x + c * y
-        ned[m, 0] = poses[p, 0] + x_obs  # Eq 17-18
-        ned[m, 1] = poses[p, 1] - y_obs
-        idx[m] = k
-        m += 1
+    ned, idx, m = _project(pts, poses, per_point)
+    sin_l, cos_l = (math.sin(split_angle), math.cos(split_angle)) if split_angle > 0 else (0.0, 1.0)
     org = np.empty((m, 2))
     lo = np.empty((m, 2))
     hi = np.empty((m, 2))
@@ -225,16 +226,7 @@ def obstacle_groups_kernel(pts, poses, per_point, gap_tol, split_d, split_angle,
             brk = idx[q] - idx[q - 1] > gap_tol + 1
             if finite_split:
                 step = math.hypot(ned[q, 0] - ned[q - 1, 0], ned[q, 1] - ned[q - 1, 1])
-                thr = split_d
-                if split_angle > 0:  # detection._split_threshold
-                    a0, a1 = pts[idx[q - 1], 0] - sx, pts[idx[q - 1], 1] - sy
-                    b0, b1 = pts[idx[q], 0] - sx, pts[idx[q], 1] - sy
-                    dphi = abs(math.atan2(a0 * b1 - a1 * b0, a0 * b0 + a1 * b1))
-                    if dphi < split_angle:
-                        thr = math.hypot(a0, a1) * math.sin(dphi) / math.sin(split_angle - dphi) + split_d
-                    else:
-                        thr = -1.0
-                if step > thr:
+                if step > _split_threshold(pts, idx[q - 1], idx[q], sx, sy, split_d, sin_l, cos_l):
                     brk = True
         if brk:
             if q - q0 >= min_points:

@@ -1,7 +1,7 @@
 """sim.runner: the co-operative mission end to end (paper Sections 3.2.3, 4.2-4.3, Fig 9).
 
 Sized for the default suite (each mission is 100-170 s of simulated time with every sensor at its
-native rate); the full sweep of every built-in scenario over seeds 0-19 is marked slow.
+native rate); the sweep of every built-in scenario over seeds 0-19 is tests/sim/test_scenario_sweep.py.
 """
 
 from __future__ import annotations
@@ -100,20 +100,6 @@ def test_manual_control_wins():
             joys.append(r.usv_bus.latest["/Joy_u"].joy_u)
     assert set(states) == {"MANUAL"} and set(joys) == {600.0}
     assert r.usv_mission.state.value == "DP_WAIT"
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("name", ["pyhajarvi", "harbour-obstacles", "no-target", "strong-current", "lawnmower"])
-def test_every_builtin_scenario_seeds_0_to_19(name):
-    sc = load_scenario(name)
-    bad = []
-    for seed in range(20):
-        s = run_mission(sc, seed, record=True).summary
-        if s["outcome"] != sc.expect.outcome:
-            bad.append((seed, s["outcome"]))
-        elif s["outcome"] == "target_reached" and not s["target_error_m"] <= 1.0:
-            bad.append((seed, "target_error", s["target_error_m"]))
-    assert not bad, bad
 
 
 @pytest.mark.parametrize("name", ["strong-current", "lawnmower"])

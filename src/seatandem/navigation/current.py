@@ -41,7 +41,6 @@ class CurrentEstimator:
     def reset(self) -> None:
         self.c = [0.0, 0.0]
         self.P = [[self.p0, 0.0], [0.0, self.p0]]
-        self.updates = 0
 
     def update(self, heading: float, v_lateral: float, dt: float, sigma_mps: float = 0.05) -> None:
         """One measurement v_lateral = (-sin psi, cos psi) . V_c; non-finite inputs are skipped."""
@@ -65,7 +64,6 @@ class CurrentEstimator:
             f = 2.0 * self.p0 / tr
             p00, p01, p11 = p00 * f, p01 * f, p11 * f
         self.P = [[p00, p01], [p01, p11]]
-        self.updates += 1
 
     @property
     def current_ne(self) -> tuple[float, float]:

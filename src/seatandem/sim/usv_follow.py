@@ -25,7 +25,6 @@ Choices where the paper is silent (documented here, checked in tests/sim/test_us
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
 import numpy as np
 

@@ -349,6 +349,7 @@ class UsvNavigationNode(BaseNode):
     def __init__(self, origin: LocalNed) -> None:
         self.origin = origin
         self._prev_heading: tuple[float, float] | None = None  # (stamp, heading) for the yaw rate
+        self._r = math.nan
         self._prev_fix: tuple[float, float, float] | None = None  # (stamp, n, e)
         self._vel: tuple[float, float] | None = None  # low-passed differenced ground velocity (n, e)
         self.vel_tau_s = 0.5
@@ -379,17 +380,13 @@ class UsvNavigationNode(BaseNode):
                 u, v = c * self._vel[0] + s * self._vel[1], -s * self._vel[0] + c * self._vel[1]
         self._prev_fix = (fix.stamp, float(n), float(e))
         # yaw rate: the GPS compass heading differenced between its messages (NaN until two)
-        r = math.nan
         prev = self._prev_heading
-        if prev is not None and hd.stamp > prev[0]:
-            r = float(ssa(hd.heading - prev[1])) / (hd.stamp - prev[0])
         if prev is None or hd.stamp > prev[0]:
+            if prev is not None:
+                self._r = float(ssa(hd.heading - prev[1])) / (hd.stamp - prev[0])
             self._prev_heading = (hd.stamp, hd.heading)
-            self._r = r
-        else:
-            r = getattr(self, "_r", math.nan)
         return {"/usv/odometry": Odometry(fix.stamp, "ned", float(n), float(e), 0.0, 0.0, 0.0, hd.heading, u, v,
-                                          r=r)}
+                                          r=self._r)}
 
 
 class LidarDetectionNode(BaseNode):
